@@ -1,0 +1,160 @@
+// ffplan: small fixed-capacity polynomials (no heap), exact range on an interval, and the
+// quintic rest-to-rest timing law used for w = f(t) (Eq. 17a).
+#pragma once
+
+#include <cmath>
+
+namespace ffplan {
+
+/// p(x) = c[0] + c[1] x + ... + c[n-1] x^(n-1), at most Cap coefficients, stored inline.
+template <class Scalar, int Cap>
+struct Polynomial {
+  static_assert(Cap >= 1, "capacity");
+  Scalar c[Cap] = {};
+  int n = 1;  ///< number of coefficients in use (degree + 1)
+
+  int degree() const { return n - 1; }
+
+  Scalar operator()(Scalar x) const {  // Horner
+    Scalar y = c[n - 1];
+    for (int i = n - 2; i >= 0; --i) y = y * x + c[i];
+    return y;
+  }
+
+  Polynomial derivative() const {
+    Polynomial d;
+    d.n = n > 1 ? n - 1 : 1;
+    if (n == 1) d.c[0] = Scalar(0);
+    for (int i = 1; i < n; ++i) d.c[i - 1] = Scalar(i) * c[i];
+    return d;
+  }
+
+  /// Value and the first K-1 derivatives at x.
+  template <int K>
+  void eval_derivatives(Scalar x, Scalar (&out)[K]) const {
+    Polynomial p = *this;
+    for (int k = 0; k < K; ++k) {
+      out[k] = p(x);
+      p = p.derivative();
+    }
+  }
+
+  /// q(y) = p(a + b y): the same polynomial in a shifted and scaled variable.
+  Polynomial compose_affine(Scalar a, Scalar b) const {
+    Polynomial q;
+    q.n = n;
+    // Horner on polynomials: q = (...(c[n-1]) * (a + b y) + c[n-2]) ...
+    for (int i = 0; i < Cap; ++i) q.c[i] = Scalar(0);
+    q.c[0] = c[n - 1];
+    int deg = 0;
+    for (int i = n - 2; i >= 0; --i) {
+      // q <- q * (a + b y) + c[i]
+      for (int j = deg + 1; j >= 1; --j) q.c[j] = q.c[j] * a + q.c[j - 1] * b;
+      q.c[0] = q.c[0] * a + c[i];
+      ++deg;
+    }
+    return q;
+  }
+};
+
+namespace detail {
+
+// Root of a polynomial that changes sign on [a, b] (pa = p(a), pb = p(b) of opposite signs):
+// bisection to the last bit, robust for any scalar type.
+template <class Scalar, int Cap>
+Scalar bracketed_root(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scalar pa) {
+  for (int it = 0; it < 200; ++it) {
+    const Scalar m = a + (b - a) / Scalar(2);
+    if (!(m > a && m < b)) break;
+    const Scalar pm = p(m);
+    if (pm == Scalar(0)) return m;
+    if ((pm < Scalar(0)) == (pa < Scalar(0))) {
+      a = m;
+      pa = pm;
+    } else {
+      b = m;
+    }
+  }
+  return a + (b - a) / Scalar(2);
+}
+
+}  // namespace detail
+
+/// Real roots of p in the open interval (a, b), ascending, found exactly up to rounding by
+/// recursive isolation: the roots of p' split [a, b] into monotone pieces, each bracketing at
+/// most one root of p. Returns the count; roots of even multiplicity are found only where p is
+/// exactly zero at a critical point (they do not matter for ranges). No heap.
+template <class Scalar, int Cap>
+int real_roots_in(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scalar (&roots)[Cap]) {
+  int deg = p.degree();
+  while (deg > 0 && p.c[deg] == Scalar(0)) --deg;
+  if (deg <= 0) return 0;
+  Polynomial<Scalar, Cap> q = p;
+  q.n = deg + 1;
+  Scalar pts[Cap + 1];
+  int np = 0;
+  pts[np++] = a;
+  if (deg >= 2) {
+    Scalar crit[Cap];
+    const int nc = real_roots_in(q.derivative(), a, b, crit);
+    for (int i = 0; i < nc; ++i) pts[np++] = crit[i];
+  }
+  pts[np++] = b;
+  int count = 0;
+  for (int i = 0; i + 1 < np; ++i) {
+    const Scalar x0 = pts[i], x1 = pts[i + 1];
+    const Scalar f0 = q(x0), f1 = q(x1);
+    if (i > 0 && f0 == Scalar(0)) {  // exact root at a critical point
+      if (count == 0 || roots[count - 1] != x0) roots[count++] = x0;
+      continue;
+    }
+    if ((f0 < Scalar(0) && f1 > Scalar(0)) || (f0 > Scalar(0) && f1 < Scalar(0))) {
+      roots[count++] = detail::bracketed_root(q, x0, x1, f0);
+    }
+  }
+  return count;
+}
+
+/// Minimum and maximum of a polynomial on the closed interval [a, b], and where they occur.
+template <class Scalar>
+struct Range {
+  Scalar min, max;
+  Scalar arg_min, arg_max;
+};
+
+// Exact range on [a, b]: end points and the real roots of p' (the paper's extremes of h, Eq. 32).
+template <class Scalar, int Cap>
+Range<Scalar> range_on(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b) {
+  Range<Scalar> r{p(a), p(a), a, a};
+  auto take = [&](Scalar x) {
+    const Scalar y = p(x);
+    if (y < r.min) { r.min = y; r.arg_min = x; }
+    if (y > r.max) { r.max = y; r.arg_max = x; }
+  };
+  take(b);
+  Scalar crit[Cap];
+  const int nc = real_roots_in(p.derivative(), a, b, crit);
+  for (int i = 0; i < nc; ++i) take(crit[i]);
+  return r;
+}
+
+/// Quintic rest-to-rest timing law s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 on tau in [0, 1]:
+/// s(0) = 0, s(1) = 1, zero first and second derivatives at both ends.
+template <class Scalar>
+struct QuinticTiming {
+  /// s, ds/dtau, d2s/dtau2, d3s/dtau3 at tau (clamped to [0, 1]).
+  static void eval(Scalar tau, Scalar (&out)[4]) {
+    if (tau < Scalar(0)) tau = Scalar(0);
+    if (tau > Scalar(1)) tau = Scalar(1);
+    const Scalar t2 = tau * tau, t3 = t2 * tau;
+    out[0] = t3 * (Scalar(10) + tau * (Scalar(-15) + Scalar(6) * tau));
+    out[1] = t2 * (Scalar(30) + tau * (Scalar(-60) + Scalar(30) * tau));
+    out[2] = tau * (Scalar(60) + tau * (Scalar(-180) + Scalar(120) * tau));
+    out[3] = Scalar(60) + tau * (Scalar(-360) + Scalar(360) * tau);
+  }
+  /// Peak of ds/dtau (at tau = 1/2) and of |d2s/dtau2| (at tau = 1/2 -+ sqrt(3)/6).
+  static constexpr double peak_rate() { return 1.875; }
+  static constexpr double peak_acceleration() { return 5.773502691896258; }  // 10 / sqrt(3)
+};
+
+}  // namespace ffplan

@@ -1,0 +1,1 @@
+# placeholder; the test suite is being written
