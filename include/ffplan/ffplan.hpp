@@ -9,4 +9,5 @@
 #include "ffplan/polynomial.hpp"
 #include "ffplan/transform.hpp"
 #include "ffplan/planner.hpp"
+#include "ffplan/reachability.hpp"
 #include "ffplan/version.hpp"

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 namespace ffplan {
 
@@ -59,23 +60,26 @@ struct Polynomial {
 
 namespace detail {
 
-// Root of a polynomial that changes sign on [a, b] (pa = p(a), pb = p(b) of opposite signs):
-// bisection to the last bit, robust for any scalar type.
+// Root of a polynomial that changes sign on [a, b] (pa = p(a), p(b) of the opposite sign):
+// Newton's method safeguarded by bisection, so it never leaves the bracket and always converges.
 template <class Scalar, int Cap>
 Scalar bracketed_root(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scalar pa) {
+  using std::fabs;
+  const Polynomial<Scalar, Cap> dp = p.derivative();
+  const bool neg_at_a = pa < Scalar(0);
+  Scalar x = a + (b - a) / Scalar(2);
   for (int it = 0; it < 200; ++it) {
-    const Scalar m = a + (b - a) / Scalar(2);
-    if (!(m > a && m < b)) break;
-    const Scalar pm = p(m);
-    if (pm == Scalar(0)) return m;
-    if ((pm < Scalar(0)) == (pa < Scalar(0))) {
-      a = m;
-      pa = pm;
-    } else {
-      b = m;
-    }
+    const Scalar fx = p(x);
+    if (fx == Scalar(0)) return x;
+    if ((fx < Scalar(0)) == neg_at_a) a = x; else b = x;
+    const Scalar d = dp(x);
+    Scalar xn = (d != Scalar(0)) ? x - fx / d : a;
+    if (!(xn > a && xn < b)) xn = a + (b - a) / Scalar(2);  // Newton left the bracket: bisect
+    if (xn == x || !(b - a > Scalar(0))) return xn;
+    if (fabs(xn - x) <= Scalar(4) * std::numeric_limits<Scalar>::epsilon() * (fabs(x) + Scalar(1e-30))) return xn;
+    x = xn;
   }
-  return a + (b - a) / Scalar(2);
+  return x;
 }
 
 }  // namespace detail

@@ -1,0 +1,370 @@
+// ffplan: exact reachability for the CM-mount planner (Sections III.B and IV).
+// For fixed end joint angles, h(w) of Eq. 31 is affine in the unknowns theta_0_fin and b_4:
+//   h(s) = h0(s) + hx(s) theta_0_fin + hb(s) b_4,   s = (w - w_in) / (w_fin - w_in) in [0, 1],
+// so the feasible set {(theta_0_fin, b_4) : |h(s)| < 1 for all s} is convex (an intersection of slabs).
+// For one theta_0_fin the feasible b_4 form an interval whose ends are extremes of rational
+// functions (a - h0 - hx x) / hb, found exactly from polynomial roots; the reachable theta_0_fin form
+// an interval, found by bisection on the concave width of that b_4 interval. No grid scan.
+#pragma once
+
+#include <cmath>
+#include <limits>
+
+#include "ffplan/planner.hpp"
+
+namespace ffplan {
+
+/// Which constraint limits a reachable interval or a b_4 interval.
+enum class Active : int {
+  None = 0,
+  HUpper,  ///< h(w) = +1 at w (arm stretched: theta_2 - theta_1 = 0)
+  HLower,  ///< h(w) = -1 at w (arm folded: theta_2 - theta_1 = pi)
+  B4Min,   ///< the lower bound on b_4
+  B4Max,   ///< the upper bound on b_4
+};
+
+constexpr const char* to_string(Active a) {
+  switch (a) {
+    case Active::None: return "none";
+    case Active::HUpper: return "h=+1";
+    case Active::HLower: return "h=-1";
+    case Active::B4Min: return "b4_min";
+    case Active::B4Max: return "b4_max";
+  }
+  return "unknown";
+}
+
+template <class Scalar>
+struct ActiveConstraint {
+  Active kind = Active::None;
+  Scalar w = 0;  ///< where on the path (w = theta_1, rad) an h constraint is active
+};
+
+/// h(s) = h0 + hx * theta_0_fin + hb * b_4 for fixed theta_in, theta_1_fin, theta_2_fin.
+template <class Scalar>
+struct AffineH {
+  PlanPoly<Scalar> h0, hx, hb;
+  Scalar w_in = 0, w_fin = 0;
+  CmCoefficients<Scalar> alpha{};
+  Scalar u_in = 0;
+  Scalar u_fin0 = 0;  ///< u_fin with theta_0_fin = 0 (u_fin = alpha0 theta_0_fin + u_fin0, Eq. 25a)
+};
+
+/// An interval (lo, hi) of feasible values; `empty` when there is none. The feasible set is open:
+/// lo and hi are its limits, reached to rounding.
+template <class Scalar>
+struct Interval {
+  bool empty = true;
+  Scalar lo = 0, hi = 0;
+  ActiveConstraint<Scalar> at_lo{}, at_hi{};
+  bool contains(Scalar x) const { return !empty && x > lo && x < hi; }
+};
+
+/// Bounds on b_4 (use +-infinity for unbounded).
+template <class Scalar>
+struct B4Bounds {
+  Scalar lo = -std::numeric_limits<Scalar>::infinity();
+  Scalar hi = std::numeric_limits<Scalar>::infinity();
+  static B4Bounds paper() { return B4Bounds{Scalar(-100), Scalar(100)}; }  // Section IV's scan range
+  static B4Bounds unbounded() { return B4Bounds{}; }
+};
+
+/// One end of the reachable attitude interval: the attitude, a b_4 that (just) reaches it, and
+/// the two constraints that meet there (the lower and the upper bound of the b_4 interval).
+template <class Scalar>
+struct ReachEnd {
+  Scalar theta0 = 0;
+  Scalar b4 = 0;
+  ActiveConstraint<Scalar> lower{}, upper{};
+};
+
+/// The reachable final attitudes of one maneuver.
+template <class Scalar>
+struct Reachability {
+  bool empty = true;
+  Scalar lo = 0, hi = 0;  ///< reachable theta_0_fin in the open interval (lo, hi), rad
+  ReachEnd<Scalar> at_lo{}, at_hi{};
+  /// The physical limit of any single monotone segment in w (NOTES.md): theta_0_fin in
+  /// (bound_lo, bound_hi), width 4 alpha_3 |w_fin - w_in| / alpha_0, whatever the degree of u(w).
+  Scalar bound_lo = 0, bound_hi = 0;
+};
+
+namespace detail {
+
+template <class Scalar>
+PlanPoly<Scalar> poly_mul(const PlanPoly<Scalar>& a, const PlanPoly<Scalar>& b) {
+  PlanPoly<Scalar> c;
+  c.n = a.n + b.n - 1;
+  if (c.n > kPolyCap) c.n = kPolyCap;  // callers stay within capacity (degree <= 11)
+  for (int i = 0; i < c.n; ++i) c.c[i] = Scalar(0);
+  for (int i = 0; i < a.n; ++i)
+    for (int j = 0; j < b.n && i + j < kPolyCap; ++j) c.c[i + j] += a.c[i] * b.c[j];
+  return c;
+}
+
+template <class Scalar>
+PlanPoly<Scalar> poly_axpy(Scalar alpha, const PlanPoly<Scalar>& x, const PlanPoly<Scalar>& y) {  // alpha x + y
+  PlanPoly<Scalar> r;
+  r.n = x.n > y.n ? x.n : y.n;
+  for (int i = 0; i < r.n; ++i) r.c[i] = (i < x.n ? alpha * x.c[i] : Scalar(0)) + (i < y.n ? y.c[i] : Scalar(0));
+  return r;
+}
+
+/// The b_4 interval for one theta_0_fin = x, with its limiting constraints. `L > U` means empty.
+template <class Scalar>
+struct BSlice {
+  Scalar L, U;
+  ActiveConstraint<Scalar> aL, aU;
+  bool mid_ok;  ///< |h(w_mid)| < 1 (at s = 1/2, hb = 0 and b_4 has no influence)
+};
+
+template <class Scalar>
+BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar>& bounds) {
+  using std::fabs;
+  const Scalar inf = std::numeric_limits<Scalar>::infinity();
+  BSlice<Scalar> r{-inf, inf, {}, {}, true};
+  const PlanPoly<Scalar> N = poly_axpy(x, A.hx, A.h0);
+  const PlanPoly<Scalar>& C = A.hb;
+  const Scalar dw = A.w_fin - A.w_in;
+  auto w_of = [&](Scalar s) { return A.w_in + dw * s; };
+  const Scalar n_mid = N(Scalar(0.5));
+  if (!(fabs(n_mid) < Scalar(1))) {
+    r.mid_ok = false;
+    r.L = inf;
+    r.U = -inf;
+    r.aL = r.aU = ActiveConstraint<Scalar>{n_mid > 0 ? Active::HUpper : Active::HLower, w_of(Scalar(0.5))};
+    return r;
+  }
+  const PlanPoly<Scalar> dN = N.derivative(), dC = C.derivative();
+  const PlanPoly<Scalar> dNC = poly_mul(dN, C), NdC = poly_mul(N, dC);
+  // f_a(s) = (a - N) / C has f_a' = 0 where R_a = N' C + (a - N) C' = 0.
+  for (int piece = 0; piece < 2; ++piece) {
+    const Scalar s0 = piece == 0 ? Scalar(0) : Scalar(0.5), s1 = piece == 0 ? Scalar(0.5) : Scalar(1);
+    const bool c_pos = C(s0 + (s1 - s0) / Scalar(2)) > Scalar(0);
+    for (int ai = 0; ai < 2; ++ai) {
+      const Scalar a = ai == 0 ? Scalar(-1) : Scalar(1);
+      // C > 0: b > f_{-1} (h = -1 limits from below), b < f_{+1}; C < 0: the roles swap.
+      const bool is_lower = (a < Scalar(0)) == c_pos;
+      PlanPoly<Scalar> R = poly_axpy(Scalar(-1), NdC, dNC);  // N'C - N C'
+      R = poly_axpy(a, dC, R);                                // + a C'
+      Scalar cand[kPolyCap + 2];
+      int nc = real_roots_in(R, s0, s1, reinterpret_cast<Scalar(&)[kPolyCap]>(cand));
+      cand[nc++] = s0 + (s1 - s0) / Scalar(4);  // any s gives a valid bound: two safe extras
+      cand[nc++] = s0 + Scalar(3) * (s1 - s0) / Scalar(4);
+      for (int i = 0; i < nc; ++i) {
+        const Scalar s = cand[i];
+        const Scalar c = C(s);
+        if (c == Scalar(0)) continue;
+        const Scalar f = (a - N(s)) / c;
+        const ActiveConstraint<Scalar> act{a > 0 ? Active::HUpper : Active::HLower, w_of(s)};
+        if (is_lower) {
+          if (f > r.L) { r.L = f; r.aL = act; }
+        } else {
+          if (f < r.U) { r.U = f; r.aU = act; }
+        }
+      }
+    }
+  }
+  if (bounds.lo >= r.L) { r.L = bounds.lo; r.aL = ActiveConstraint<Scalar>{Active::B4Min, Scalar(0)}; }
+  if (bounds.hi <= r.U) { r.U = bounds.hi; r.aU = ActiveConstraint<Scalar>{Active::B4Max, Scalar(0)}; }
+  return r;
+}
+
+template <class Scalar>
+Scalar slice_width(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar>& bounds) {
+  const BSlice<Scalar> b = b_slice(A, x, bounds);
+  if (!b.mid_ok) return -std::numeric_limits<Scalar>::infinity();
+  return b.U - b.L;
+}
+
+// Golden-section maximisation of a concave (or unimodal) function on [a, b].
+template <class Scalar, class F>
+Scalar golden_max(F f, Scalar a, Scalar b, int iters = 100) {
+  const Scalar g = Scalar(0.6180339887498948482L);
+  Scalar x1 = b - g * (b - a), x2 = a + g * (b - a);
+  Scalar f1 = f(x1), f2 = f(x2);
+  for (int i = 0; i < iters && b - a > std::numeric_limits<Scalar>::epsilon() * (std::fabs(a) + std::fabs(b)); ++i) {
+    if (f1 < f2) {
+      a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = f(x2);
+    } else {
+      b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); f1 = f(x1);
+    }
+  }
+  return f1 > f2 ? x1 : x2;
+}
+
+// Bisection for the boundary of {pred true} between a (true) and b (false).
+template <class Scalar, class Pred>
+Scalar bisect_boundary(Pred inside, Scalar a, Scalar b) {
+  for (int i = 0; i < 200; ++i) {
+    const Scalar m = a + (b - a) / Scalar(2);
+    if (m == a || m == b) break;
+    if (inside(m)) a = m; else b = m;
+  }
+  return a;
+}
+
+template <class Scalar>
+Status check_bounds(const B4Bounds<Scalar>& b) {
+  using std::isnan;
+  if (isnan(b.lo) || isnan(b.hi) || !(b.lo < b.hi))
+    return Status::error(ErrorCode::BoundsInvalid, "b4 bounds must satisfy lo < hi (use +-inf for no bound)");
+  return Status::success();
+}
+
+}  // namespace detail
+
+/// h(s) as an affine function of (theta_0_fin, b_4) for fixed start and final joint angles (Eq. 31).
+template <class Scalar>
+Result<AffineH<Scalar>> affine_h(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                 Scalar theta1_fin, Scalar theta2_fin) {
+  // The planner's own checks (parameters, angles, branches, end points), with theta_0_fin = 0, b_4 = 0.
+  const Scalar zero = Scalar(0);
+  const auto base = plan_with_shape(params, theta_in, Vector3<Scalar>(zero, theta1_fin, theta2_fin), Scalar(1), &zero, 1);
+  if (!base && base.code() != ErrorCode::HOutOfRange) return {{}, base.status};
+  const Plan<Scalar>& p = base.value;
+  AffineH<Scalar> A;
+  A.alpha = p.alpha;
+  A.w_in = p.w_in;
+  A.w_fin = p.w_fin;
+  A.u_in = p.u_in;
+  A.u_fin0 = p.u_fin;
+  A.h0 = p.h_s;
+  const Scalar dw = p.w_fin - p.w_in, k = Scalar(-1) / (dw * Scalar(2) * p.alpha.alpha3);
+  // d g / d u_fin = 3 s^2 - 2 s^3 (Eq. 30 via the Hermite form), d u_fin / d theta_0_fin = alpha_0 (Eq. 25a).
+  A.hx.n = 3;
+  A.hx.c[0] = Scalar(0);
+  A.hx.c[1] = k * p.alpha.alpha0 * Scalar(6);
+  A.hx.c[2] = k * p.alpha.alpha0 * Scalar(-6);
+  // d g / d b_4 = dw^4 (s^2 - 2 s^3 + s^4).
+  const Scalar dw4 = dw * dw * dw * dw;
+  A.hb.n = 4;
+  A.hb.c[0] = Scalar(0);
+  A.hb.c[1] = k * dw4 * Scalar(2);
+  A.hb.c[2] = k * dw4 * Scalar(-6);
+  A.hb.c[3] = k * dw4 * Scalar(4);
+  return make_result(A);
+}
+
+/// The feasible b_4 interval for one goal (Eqs. 31-33 decided exactly); empty when none.
+template <class Scalar>
+Result<Interval<Scalar>> b4_interval(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                     const Vector3<Scalar>& theta_fin,
+                                     const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded()) {
+  const Status sb = detail::check_bounds(bounds);
+  if (!sb) return {{}, sb};
+  const auto A = affine_h(params, theta_in, theta_fin(1), theta_fin(2));
+  if (!A) return {{}, A.status};
+  if (!std::isfinite(theta_fin(0)))
+    return make_error<Interval<Scalar>>(ErrorCode::AngleNotFinite, "theta_fin must be finite");
+  const detail::BSlice<Scalar> b = detail::b_slice(A.value, theta_fin(0), bounds);
+  Interval<Scalar> out;
+  out.empty = !(b.mid_ok && b.L < b.U);
+  out.lo = b.L;
+  out.hi = b.U;
+  out.at_lo = b.aL;
+  out.at_hi = b.aU;
+  return make_result(out);
+}
+
+/// The interval of reachable final spacecraft attitudes theta_0_fin for the quartic planner, for
+/// given start and final joint angles, with b_4 within bounds; its ends to rounding, and which
+/// constraints meet at each end.
+template <class Scalar>
+Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                                 Scalar theta1_fin, Scalar theta2_fin,
+                                                 const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::paper()) {
+  using std::fabs;
+  const Status sb = detail::check_bounds(bounds);
+  if (!sb) return {{}, sb};
+  const auto Ar = affine_h(params, theta_in, theta1_fin, theta2_fin);
+  if (!Ar) return {{}, Ar.status};
+  const AffineH<Scalar>& A = Ar.value;
+  const CmCoefficients<Scalar>& a = A.alpha;
+  const Scalar dw = A.w_fin - A.w_in;
+  Reachability<Scalar> R;
+  // The single-segment physical bound: u_fin - u_in = -int v dw with v in (alpha1 - 2 alpha3, alpha1 + 2 alpha3).
+  const Scalar xc = (A.u_in - a.alpha1 * dw - A.u_fin0) / a.alpha0;
+  const Scalar half = Scalar(2) * a.alpha3 * fabs(dw) / a.alpha0;
+  R.bound_lo = xc - half;
+  R.bound_hi = xc + half;
+  // At s = 1/2 the b_4 term vanishes: |h0 + hx x| < 1 there is a condition on x alone.
+  const Scalar hx_mid = A.hx(Scalar(0.5)), h0_mid = A.h0(Scalar(0.5));
+  Scalar m1 = (Scalar(-1) - h0_mid) / hx_mid, m2 = (Scalar(1) - h0_mid) / hx_mid;
+  if (m1 > m2) { const Scalar t = m1; m1 = m2; m2 = t; }
+  Scalar xa = R.bound_lo > m1 ? R.bound_lo : m1;
+  Scalar xb = R.bound_hi < m2 ? R.bound_hi : m2;
+  if (!(xa < xb)) return make_result(R);
+  auto width = [&](Scalar x) { return detail::slice_width(A, x, bounds); };
+  const Scalar xs = detail::golden_max(width, xa, xb);
+  if (!(width(xs) > Scalar(0))) return make_result(R);
+  auto inside = [&](Scalar x) { return width(x) > Scalar(0); };
+  R.empty = false;
+  R.lo = detail::bisect_boundary(inside, xs, xa);
+  R.hi = detail::bisect_boundary(inside, xs, xb);
+  for (int e = 0; e < 2; ++e) {
+    ReachEnd<Scalar>& end = e == 0 ? R.at_lo : R.at_hi;
+    end.theta0 = e == 0 ? R.lo : R.hi;
+    const detail::BSlice<Scalar> b = detail::b_slice(A, end.theta0, bounds);
+    end.b4 = (b.L + b.U) / Scalar(2);
+    end.lower = b.aL;
+    end.upper = b.aU;
+  }
+  return make_result(R);
+}
+
+/// The b_4 that maximises the plan's margin min_w (1 - |h(w)|) for a goal, and that margin.
+/// max_w |h| is convex in b_4; when the best margin is set by an end point (h_in or h_fin are fixed by
+/// the goal) a whole sub-interval of b_4 attains it, and its midpoint is returned.
+template <class Scalar>
+struct MarginChoice {
+  Scalar b4 = 0;
+  Scalar margin = 0;
+  Interval<Scalar> feasible{};  ///< the feasible b_4 interval it was chosen from
+};
+
+template <class Scalar>
+Result<MarginChoice<Scalar>> max_margin_b4(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                           const Vector3<Scalar>& theta_fin,
+                                           const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded()) {
+  using std::fabs;
+  const auto bi = b4_interval(params, theta_in, theta_fin, bounds);
+  if (!bi) return {{}, bi.status};
+  if (bi.value.empty)
+    return make_error<MarginChoice<Scalar>>(ErrorCode::Unreachable,
+                                            "no b4 keeps |h(w)| < 1 on the whole path for this goal (Eq. 27): the goal "
+                                            "attitude is outside the reachable interval");
+  const auto A = affine_h(params, theta_in, theta_fin(1), theta_fin(2)).value;
+  const PlanPoly<Scalar> N = detail::poly_axpy(theta_fin(0), A.hx, A.h0);
+  auto peak = [&](Scalar b) {
+    const Range<Scalar> r = range_on(detail::poly_axpy(b, A.hb, N), Scalar(0), Scalar(1));
+    return fabs(r.min) > fabs(r.max) ? fabs(r.min) : fabs(r.max);
+  };
+  const Scalar lo = bi.value.lo, hi = bi.value.hi;
+  const Scalar bs = detail::golden_max([&](Scalar b) { return -peak(b); }, lo, hi);
+  const Scalar best = peak(bs);
+  const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon();
+  auto flat = [&](Scalar b) { return peak(b) <= best + tol; };
+  const Scalar b1 = detail::bisect_boundary(flat, bs, lo), b2 = detail::bisect_boundary(flat, bs, hi);
+  MarginChoice<Scalar> mc;
+  mc.b4 = (b1 + b2) / Scalar(2);
+  mc.margin = Scalar(1) - peak(mc.b4);
+  mc.feasible = bi.value;
+  return make_result(mc);
+}
+
+/// plan() with b_4 chosen by maximum margin (b4 = None in Python).
+template <class Scalar>
+Result<Plan<Scalar>> plan_max_margin(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                     const Vector3<Scalar>& theta_fin, Scalar T,
+                                     const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded()) {
+  // Input checks first, so that the caller sees the same errors as plan().
+  const Scalar zero = Scalar(0);
+  const auto pre = plan_with_shape(params, theta_in, theta_fin, T, &zero, 1);
+  if (!pre && pre.code() != ErrorCode::HOutOfRange) return pre;
+  const auto mc = max_margin_b4(params, theta_in, theta_fin, bounds);
+  if (!mc) return {{}, mc.status};
+  return plan(params, theta_in, theta_fin, T, mc.value.b4);
+}
+
+}  // namespace ffplan
