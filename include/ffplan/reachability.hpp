@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 
+#include "ffplan/lp.hpp"
 #include "ffplan/planner.hpp"
 
 namespace ffplan {
@@ -353,18 +354,301 @@ Result<MarginChoice<Scalar>> max_margin_b4(const SystemParams<Scalar>& params, c
   return make_result(mc);
 }
 
-/// plan() with b_4 chosen by maximum margin (b4 = None in Python).
+// ---------------------------------------------------------------------------------------------
+// More freedom: u(w) of degree n = 3 + n_shape, n_shape free coefficients e_k (e_0 = b_4). The set of
+// (theta_0_fin, e) with |h| <= 1 stays convex; its extremes in theta_0_fin are semi-infinite linear
+// programs, solved by an exchange method: an LP over a finite set of path points (lp.hpp), then the
+// exact range of h on the whole path (range_on) adds the worst point, until no point violates.
+// ---------------------------------------------------------------------------------------------
+
+/// h(s) = h0 + hx theta_0_fin + sum_k hc[k] e_k for u(w) of degree 3 + n_shape.
+template <class Scalar>
+struct AffineHN {
+  AffineH<Scalar> base;  ///< h0, hx (and hb = hc[0])
+  PlanPoly<Scalar> hc[kMaxShape];
+  int n_shape = 1;
+};
+
+template <class Scalar>
+Result<AffineHN<Scalar>> affine_h_n(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                    Scalar theta1_fin, Scalar theta2_fin, int n_shape) {
+  if (n_shape < 1 || n_shape > kMaxShape)
+    return make_error<AffineHN<Scalar>>(ErrorCode::ShapeNotFinite, "the degree of u(w) must be between 4 and 11");
+  const auto A = affine_h(params, theta_in, theta1_fin, theta2_fin);
+  if (!A) return {{}, A.status};
+  AffineHN<Scalar> H;
+  H.base = A.value;
+  H.n_shape = n_shape;
+  const Scalar dw = A.value.w_fin - A.value.w_in, k = Scalar(-1) / (dw * Scalar(2) * A.value.alpha.alpha3);
+  for (int j = 0; j < n_shape; ++j) {
+    Scalar e[kMaxShape] = {};
+    e[j] = Scalar(1);
+    // The free part of Eq. 30's solution alone (all end values zero), differentiated as in Eq. 31.
+    PlanPoly<Scalar> g = detail::g_in_s(Scalar(0), Scalar(0), Scalar(0), Scalar(0), dw, e, j + 1);
+    PlanPoly<Scalar> d = g.derivative();
+    for (int i = 0; i < d.n; ++i) d.c[i] *= k;
+    H.hc[j] = d;
+  }
+  return make_result(H);
+}
+
+namespace detail {
+
+constexpr int kLpDim = 2 + kMaxShape;  // theta_0_fin, e_0..e_7, t
+constexpr int kLpRows = 160;
+
+/// The semi-infinite LP  max obj^T z  s.t. |h(s; z)| <= level (+ t when use_t) for all s in [0, 1],
+/// z = (x, e~_0.., t) with scaled shape variables e~_k = e_k * scale_k. Exchange method from z0,
+/// which must satisfy the constraints strictly on the whole path.
+template <class Scalar>
+struct SipResult {
+  bool ok = false;        ///< converged: z satisfies the constraints on the whole path
+  bool relaxed = false;   ///< an LP over finitely many points was solved: z is its optimum (a bound)
+  Eigen::Matrix<Scalar, kLpDim, 1> z;
+  Scalar s_active[4] = {};
+  int sign_active[4] = {};
+  int n_active = 0;
+};
+
+template <class Scalar>
+SipResult<Scalar> solve_sip(const AffineHN<Scalar>& H, const Scalar (&scale)[kMaxShape], bool x_free, Scalar x_fixed,
+                            bool use_t, Scalar level, const Eigen::Matrix<Scalar, kLpDim, 1>& obj,
+                            const Eigen::Matrix<Scalar, kLpDim, 1>& z0, Scalar x_lo, Scalar x_hi,
+                            const B4Bounds<Scalar>& b4b) {
+  using std::fabs;
+  using Vec = Eigen::Matrix<Scalar, kLpDim, 1>;
+  const int m = H.n_shape;
+  const Scalar big = Scalar(1e6);
+  auto h_of = [&](const Vec& z) {
+    PlanPoly<Scalar> h = poly_axpy(x_free ? z(0) : x_fixed, H.base.hx, H.base.h0);
+    for (int k = 0; k < m; ++k) h = poly_axpy(z(1 + k) / scale[k], H.hc[k], h);
+    return h;
+  };
+  auto grad_at = [&](Scalar s) {  // d h(s) / d z
+    Vec g = Vec::Zero();
+    if (x_free) g(0) = H.base.hx(s);
+    for (int k = 0; k < m; ++k) g(1 + k) = H.hc[k](s) / scale[k];
+    return g;
+  };
+  Scalar pts[64];
+  int np = 0;
+  for (int i = 0; i < 31; ++i) pts[np++] = (Scalar(i) + Scalar(0.5)) / Scalar(31);
+  pts[np++] = Scalar(0.5);
+  SipResult<Scalar> out;
+  Vec z = z0;
+  for (int iter = 0; iter < 80; ++iter) {
+    DenseLp<Scalar, kLpDim, kLpRows> lp;
+    const PlanPoly<Scalar> h0 = h_of(z0);
+    for (int i = 0; i < np; ++i) {
+      const Vec g = grad_at(pts[i]);
+      const Scalar hv = h0(pts[i]);
+      Vec gp = g, gm = -g;
+      Scalar rp = level - hv, rm = level + hv;
+      if (use_t) {
+        gp(kLpDim - 1) = Scalar(-1);
+        gm(kLpDim - 1) = Scalar(-1);
+        rp += z0(kLpDim - 1);
+        rm += z0(kLpDim - 1);
+      }
+      lp.add_row(gp, rp);  //  h(s) <= level (+ t)
+      lp.add_row(gm, rm);  // -h(s) <= level (+ t)
+    }
+    auto box = [&](int i, Scalar lo, Scalar hi) {
+      Vec e = Vec::Unit(i);
+      lp.add_row(e, hi - z0(i));
+      lp.add_row(-e, z0(i) - lo);
+    };
+    if (x_free) box(0, x_lo, x_hi);
+    for (int k = 0; k < m; ++k) {
+      Scalar lo = -big, hi = big;
+      if (k == 0) {
+        if (b4b.lo * scale[0] > lo) lo = b4b.lo * scale[0];
+        if (b4b.hi * scale[0] < hi) hi = b4b.hi * scale[0];
+      }
+      box(1 + k, lo, hi);
+    }
+    if (use_t) box(kLpDim - 1, Scalar(0), z0(kLpDim - 1) + Scalar(1));
+    Vec y;
+    Eigen::Matrix<Scalar, kLpRows, 1> lam;
+    if (solve_lp(lp, obj, y, lam) != LpStatus::Optimal) return out;
+    z = z0 + y;
+    out.relaxed = true;
+    out.z = z;
+    const Scalar lim = level + (use_t ? z(kLpDim - 1) : Scalar(0));
+    const Range<Scalar> r = range_on(h_of(z), Scalar(0), Scalar(1));
+    const Scalar viol = (r.max - lim) > (-lim - r.min) ? (r.max - lim) : (-lim - r.min);
+    if (viol <= Scalar(1e-12)) {
+      out.ok = true;
+      out.z = z;
+      for (int i = 0; i < np && out.n_active < 4; ++i)
+        for (int sg = 0; sg < 2; ++sg)
+          if (lam(2 * i + sg) > Scalar(0) && out.n_active < 4) {
+            out.s_active[out.n_active] = pts[i];
+            out.sign_active[out.n_active++] = sg == 0 ? 1 : -1;
+          }
+      return out;
+    }
+    // Keep the points whose rows are active, then add the worst points of the exact range.
+    int keep = 0;
+    if (np >= 60) {
+      for (int i = 0; i < np; ++i)
+        if (lam(2 * i) > Scalar(0) || lam(2 * i + 1) > Scalar(0)) pts[keep++] = pts[i];
+      np = keep;
+    }
+    if (r.max - lim > Scalar(1e-12) && np < 64) pts[np++] = r.arg_max;
+    if (-lim - r.min > Scalar(1e-12) && np < 64) pts[np++] = r.arg_min;
+  }
+  return out;
+}
+
+template <class Scalar>
+void shape_scales(const AffineHN<Scalar>& H, Scalar (&scale)[kMaxShape]) {
+  using std::fabs;
+  for (int k = 0; k < kMaxShape; ++k) scale[k] = Scalar(1);
+  for (int k = 0; k < H.n_shape; ++k) {
+    Scalar mx = 0;
+    for (int i = 0; i <= 64; ++i) {
+      const Scalar v = fabs(H.hc[k](Scalar(i) / Scalar(64)));
+      if (v > mx) mx = v;
+    }
+    if (mx > Scalar(0)) scale[k] = mx;
+  }
+}
+
+}  // namespace detail
+
+/// Reachable theta_0_fin for u(w) of degree 3 + n_shape (n_shape = 1 is the paper's quartic; then the
+/// bisection method above is used). bounds apply to e_0 = b_4; the other coefficients are free.
+template <class Scalar>
+Result<Reachability<Scalar>> reachable_attitudes_degree(const SystemParams<Scalar>& params,
+                                                        const Vector3<Scalar>& theta_in, Scalar theta1_fin,
+                                                        Scalar theta2_fin, int degree,
+                                                        const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::paper()) {
+  using Vec = Eigen::Matrix<Scalar, detail::kLpDim, 1>;
+  if (degree == 4) return reachable_attitudes(params, theta_in, theta1_fin, theta2_fin, bounds);
+  const Status sb = detail::check_bounds(bounds);
+  if (!sb) return {{}, sb};
+  const auto Hr = affine_h_n(params, theta_in, theta1_fin, theta2_fin, degree - 3);
+  if (!Hr) return {{}, Hr.status};
+  const AffineHN<Scalar>& H = Hr.value;
+  // Start from the quartic solution's centre (strictly feasible for every higher degree).
+  const auto q = reachable_attitudes(params, theta_in, theta1_fin, theta2_fin, bounds);
+  if (!q) return q;
+  Reachability<Scalar> R = q.value;
+  Scalar scale[kMaxShape];
+  detail::shape_scales(H, scale);
+  Vec z0 = Vec::Zero();
+  if (!R.empty) {
+    z0(0) = (R.lo + R.hi) / Scalar(2);
+    const detail::BSlice<Scalar> b = detail::b_slice(H.base, z0(0), bounds);
+    z0(1) = (b.L + b.U) / Scalar(2) * scale[0];
+  } else {
+    // Minimise max |h| over (x, e) first; a strictly feasible start exists only if that is < 1.
+    Vec zt = Vec::Zero();
+    zt(0) = (R.bound_lo + R.bound_hi) / Scalar(2);
+    zt(detail::kLpDim - 1) = Scalar(1.9);
+    Vec obj = Vec::Zero();
+    obj(detail::kLpDim - 1) = Scalar(-1);
+    const auto mm = detail::solve_sip(H, scale, true, Scalar(0), true, Scalar(0), obj, zt, R.bound_lo, R.bound_hi, bounds);
+    if (!mm.ok || !(mm.z(detail::kLpDim - 1) < Scalar(1) - Scalar(1e-9))) return make_result(R);
+    z0 = mm.z;
+    z0(detail::kLpDim - 1) = Scalar(0);
+  }
+  R.empty = false;
+  for (int e = 0; e < 2; ++e) {
+    Vec obj = Vec::Zero();
+    obj(0) = e == 0 ? Scalar(-1) : Scalar(1);
+    const auto s = detail::solve_sip(H, scale, true, Scalar(0), false, Scalar(1), obj, z0, R.bound_lo, R.bound_hi, bounds);
+    if (!s.ok)
+      return make_error<Reachability<Scalar>>(ErrorCode::SolverFailure,
+                                              "the reachability LP did not converge (exchange method)");
+    ReachEnd<Scalar>& end = e == 0 ? R.at_lo : R.at_hi;
+    end.theta0 = s.z(0);
+    end.b4 = s.z(1) / scale[0];
+    const Scalar dw = H.base.w_fin - H.base.w_in;
+    for (int i = 0; i < s.n_active && i < 2; ++i) {
+      ActiveConstraint<Scalar>& a = i == 0 ? end.lower : end.upper;
+      a.kind = s.sign_active[i] > 0 ? Active::HUpper : Active::HLower;
+      a.w = H.base.w_in + dw * s.s_active[i];
+    }
+    (e == 0 ? R.lo : R.hi) = s.z(0);
+  }
+  return make_result(R);
+}
+
+/// Free coefficients e_0..e_{n_shape-1} minimising max_w |h(w)| (the plan's margin) for one goal,
+/// for u(w) of degree 3 + n_shape; Unreachable when the best is not < 1.
+template <class Scalar>
+struct ShapeChoice {
+  Scalar e[kMaxShape] = {};
+  int n_shape = 1;
+  Scalar margin = 0;
+};
+
+template <class Scalar>
+Result<ShapeChoice<Scalar>> max_margin_shape(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                             const Vector3<Scalar>& theta_fin, int degree,
+                                             const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded()) {
+  using Vec = Eigen::Matrix<Scalar, detail::kLpDim, 1>;
+  ShapeChoice<Scalar> sc;
+  sc.n_shape = degree - 3;
+  if (degree == 4) {
+    const auto m = max_margin_b4(params, theta_in, theta_fin, bounds);
+    if (!m) return {{}, m.status};
+    sc.e[0] = m.value.b4;
+    sc.margin = m.value.margin;
+    return make_result(sc);
+  }
+  const Status sb = detail::check_bounds(bounds);
+  if (!sb) return {{}, sb};
+  if (!std::isfinite(theta_fin(0)))
+    return make_error<ShapeChoice<Scalar>>(ErrorCode::AngleNotFinite, "theta_fin must be finite");
+  const auto Hr = affine_h_n(params, theta_in, theta_fin(1), theta_fin(2), degree - 3);
+  if (!Hr) return {{}, Hr.status};
+  Scalar scale[kMaxShape];
+  detail::shape_scales(Hr.value, scale);
+  Vec z0 = Vec::Zero();
+  {  // start: zero shape, t above the peak |h| it gives (strictly feasible)
+    PlanPoly<Scalar> h = detail::poly_axpy(theta_fin(0), Hr.value.base.hx, Hr.value.base.h0);
+    const Range<Scalar> r = range_on(h, Scalar(0), Scalar(1));
+    const Scalar peak = std::fabs(r.min) > std::fabs(r.max) ? std::fabs(r.min) : std::fabs(r.max);
+    z0(detail::kLpDim - 1) = peak + Scalar(0.5);
+  }
+  Vec obj = Vec::Zero();
+  obj(detail::kLpDim - 1) = Scalar(-1);
+  const auto s = detail::solve_sip(Hr.value, scale, false, theta_fin(0), true, Scalar(0), obj, z0, Scalar(0), Scalar(0),
+                                   bounds);
+  // The LP over finitely many points bounds the true minimum from below: >= 1 already proves infeasibility.
+  if (s.relaxed && !(s.z(detail::kLpDim - 1) < Scalar(1)))
+    return make_error<ShapeChoice<Scalar>>(ErrorCode::Unreachable,
+                                           "no shape keeps |h(w)| < 1 on the whole path for this goal (Eq. 27)");
+  if (!s.ok)
+    return make_error<ShapeChoice<Scalar>>(ErrorCode::SolverFailure, "the margin LP did not converge (exchange method)");
+  const Scalar t = s.z(detail::kLpDim - 1);
+  if (!(t < Scalar(1)))
+    return make_error<ShapeChoice<Scalar>>(ErrorCode::Unreachable,
+                                           "no shape keeps |h(w)| < 1 on the whole path for this goal (Eq. 27)");
+  for (int k = 0; k < sc.n_shape; ++k) sc.e[k] = s.z(1 + k) / scale[k];
+  sc.margin = Scalar(1) - t;
+  return make_result(sc);
+}
+
+/// plan() with the free coefficients chosen by maximum margin (b4 = None in Python), for u(w) of
+/// degree 4 (the paper's b_4) or higher (degree - 3 free coefficients).
 template <class Scalar>
 Result<Plan<Scalar>> plan_max_margin(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
-                                     const Vector3<Scalar>& theta_fin, Scalar T,
+                                     const Vector3<Scalar>& theta_fin, Scalar T, int degree = 4,
                                      const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded()) {
   // Input checks first, so that the caller sees the same errors as plan().
-  const Scalar zero = Scalar(0);
-  const auto pre = plan_with_shape(params, theta_in, theta_fin, T, &zero, 1);
+  const Scalar zero[kMaxShape] = {};
+  const int n_shape = degree - 3;
+  const auto pre = plan_with_shape(params, theta_in, theta_fin, T, zero, n_shape < 1 ? 1 : n_shape);
   if (!pre && pre.code() != ErrorCode::HOutOfRange) return pre;
-  const auto mc = max_margin_b4(params, theta_in, theta_fin, bounds);
-  if (!mc) return {{}, mc.status};
-  return plan(params, theta_in, theta_fin, T, mc.value.b4);
+  if (n_shape < 1 || n_shape > kMaxShape)
+    return make_error<Plan<Scalar>>(ErrorCode::ShapeNotFinite, "the degree of u(w) must be between 4 and 11");
+  const auto sc = max_margin_shape(params, theta_in, theta_fin, degree, bounds);
+  if (!sc) return {{}, sc.status};
+  return plan_with_shape(params, theta_in, theta_fin, T, sc.value.e, sc.value.n_shape);
 }
 
 }  // namespace ffplan
