@@ -397,7 +397,10 @@ namespace detail {
 constexpr int kLpDim = 2 + kMaxShape;  // theta_0_fin, e_0..e_7, t
 constexpr int kLpRows = 160;
 
-/// The semi-infinite LP  max obj^T z  s.t. |h(s; z)| <= level (+ t when use_t) for all s in [0, 1],
+/// The semi-infinite LP  max obj^T z  s.t. for all s in [0, 1]:
+///   |h(s; z)| <= 1                          (use_t false: the feasible set itself), or
+///   |h(s; z)| <= 1 - (1 - t) phi(s)         (use_t true; phi = 4 s (1 - s), t in [0.05, ...]: t < 1 iff
+///                                            feasible, and 1 - t is a margin the fixed end values never limit),
 /// z = (x, e~_0.., t) with scaled shape variables e~_k = e_k * scale_k. Exchange method from z0,
 /// which must satisfy the constraints strictly on the whole path.
 template <class Scalar>
@@ -411,23 +414,52 @@ struct SipResult {
 };
 
 template <class Scalar>
-SipResult<Scalar> solve_sip(const AffineHN<Scalar>& H, const Scalar (&scale)[kMaxShape], bool x_free, Scalar x_fixed,
-                            bool use_t, Scalar level, const Eigen::Matrix<Scalar, kLpDim, 1>& obj,
+struct SipProblem {
+  const AffineHN<Scalar>* H;
+  Scalar scale[kMaxShape];
+  bool x_free;
+  Scalar x_fixed;
+  bool use_t;
+
+  PlanPoly<Scalar> h_of(const Eigen::Matrix<Scalar, kLpDim, 1>& z) const {
+    PlanPoly<Scalar> h = poly_axpy(x_free ? z(0) : x_fixed, H->base.hx, H->base.h0);
+    for (int k = 0; k < H->n_shape; ++k) h = poly_axpy(z(1 + k) / scale[k], H->hc[k], h);
+    return h;
+  }
+  static Scalar phi(Scalar s) { return Scalar(4) * s * (Scalar(1) - s); }
+  /// Worst violation over the path of +h - lim and -h - lim, with lim = 1 or 1 - (1 - t) phi; and where.
+  Scalar violation(const Eigen::Matrix<Scalar, kLpDim, 1>& z, Scalar& s_plus, Scalar& v_plus, Scalar& s_minus,
+                   Scalar& v_minus) const {
+    const PlanPoly<Scalar> h = h_of(z);
+    PlanPoly<Scalar> lim;  // 1 - (1 - t) phi(s) = 1 - (1 - t)(4 s - 4 s^2)
+    lim.n = 3;
+    const Scalar a = use_t ? (Scalar(1) - z(kLpDim - 1)) : Scalar(0);
+    lim.c[0] = Scalar(1);
+    lim.c[1] = Scalar(-4) * a;
+    lim.c[2] = Scalar(4) * a;
+    const Range<Scalar> rp = range_on(poly_axpy(Scalar(-1), lim, h), Scalar(0), Scalar(1));
+    PlanPoly<Scalar> mh = h;
+    for (int i = 0; i < mh.n; ++i) mh.c[i] = -mh.c[i];
+    const Range<Scalar> rm = range_on(poly_axpy(Scalar(-1), lim, mh), Scalar(0), Scalar(1));
+    s_plus = rp.arg_max;
+    v_plus = rp.max;
+    s_minus = rm.arg_max;
+    v_minus = rm.max;
+    return v_plus > v_minus ? v_plus : v_minus;
+  }
+};
+
+template <class Scalar>
+SipResult<Scalar> solve_sip(const SipProblem<Scalar>& P, const Eigen::Matrix<Scalar, kLpDim, 1>& obj,
                             const Eigen::Matrix<Scalar, kLpDim, 1>& z0, Scalar x_lo, Scalar x_hi,
                             const B4Bounds<Scalar>& b4b) {
-  using std::fabs;
   using Vec = Eigen::Matrix<Scalar, kLpDim, 1>;
-  const int m = H.n_shape;
+  const int m = P.H->n_shape;
   const Scalar big = Scalar(1e6);
-  auto h_of = [&](const Vec& z) {
-    PlanPoly<Scalar> h = poly_axpy(x_free ? z(0) : x_fixed, H.base.hx, H.base.h0);
-    for (int k = 0; k < m; ++k) h = poly_axpy(z(1 + k) / scale[k], H.hc[k], h);
-    return h;
-  };
   auto grad_at = [&](Scalar s) {  // d h(s) / d z
     Vec g = Vec::Zero();
-    if (x_free) g(0) = H.base.hx(s);
-    for (int k = 0; k < m; ++k) g(1 + k) = H.hc[k](s) / scale[k];
+    if (P.x_free) g(0) = P.H->base.hx(s);
+    for (int k = 0; k < m; ++k) g(1 + k) = P.H->hc[k](s) / P.scale[k];
     return g;
   };
   Scalar pts[64];
@@ -435,51 +467,48 @@ SipResult<Scalar> solve_sip(const AffineHN<Scalar>& H, const Scalar (&scale)[kMa
   for (int i = 0; i < 31; ++i) pts[np++] = (Scalar(i) + Scalar(0.5)) / Scalar(31);
   pts[np++] = Scalar(0.5);
   SipResult<Scalar> out;
-  Vec z = z0;
-  for (int iter = 0; iter < 80; ++iter) {
+  const PlanPoly<Scalar> h0 = P.h_of(z0);
+  const Scalar t0 = z0(kLpDim - 1);
+  for (int iter = 0; iter < 100; ++iter) {
     DenseLp<Scalar, kLpDim, kLpRows> lp;
-    const PlanPoly<Scalar> h0 = h_of(z0);
     for (int i = 0; i < np; ++i) {
-      const Vec g = grad_at(pts[i]);
-      const Scalar hv = h0(pts[i]);
+      const Scalar s = pts[i];
+      const Vec g = grad_at(s);
+      const Scalar hv = h0(s), ph = P.use_t ? SipProblem<Scalar>::phi(s) : Scalar(0);
+      const Scalar lim0 = Scalar(1) - (Scalar(1) - t0) * ph;  // the limit at z0
       Vec gp = g, gm = -g;
-      Scalar rp = level - hv, rm = level + hv;
-      if (use_t) {
-        gp(kLpDim - 1) = Scalar(-1);
-        gm(kLpDim - 1) = Scalar(-1);
-        rp += z0(kLpDim - 1);
-        rm += z0(kLpDim - 1);
-      }
-      lp.add_row(gp, rp);  //  h(s) <= level (+ t)
-      lp.add_row(gm, rm);  // -h(s) <= level (+ t)
+      gp(kLpDim - 1) = -ph;
+      gm(kLpDim - 1) = -ph;
+      lp.add_row(gp, lim0 - hv);  //  h(s) <= 1 - (1 - t) phi(s)
+      lp.add_row(gm, lim0 + hv);  // -h(s) <= 1 - (1 - t) phi(s)
     }
     auto box = [&](int i, Scalar lo, Scalar hi) {
-      Vec e = Vec::Unit(i);
+      const Vec e = Vec::Unit(i);
       lp.add_row(e, hi - z0(i));
       lp.add_row(-e, z0(i) - lo);
     };
-    if (x_free) box(0, x_lo, x_hi);
+    if (P.x_free) box(0, x_lo, x_hi);
     for (int k = 0; k < m; ++k) {
       Scalar lo = -big, hi = big;
       if (k == 0) {
-        if (b4b.lo * scale[0] > lo) lo = b4b.lo * scale[0];
-        if (b4b.hi * scale[0] < hi) hi = b4b.hi * scale[0];
+        if (b4b.lo * P.scale[0] > lo) lo = b4b.lo * P.scale[0];
+        if (b4b.hi * P.scale[0] < hi) hi = b4b.hi * P.scale[0];
       }
       box(1 + k, lo, hi);
     }
-    if (use_t) box(kLpDim - 1, Scalar(0), z0(kLpDim - 1) + Scalar(1));
+    // t >= 0.05: asking for more than a 0.95 margin would pinch the band to zero width at s = 1/2,
+    // where the exchange could only converge in the limit.
+    if (P.use_t) box(kLpDim - 1, Scalar(0.05), t0 + Scalar(1));
     Vec y;
     Eigen::Matrix<Scalar, kLpRows, 1> lam;
     if (solve_lp(lp, obj, y, lam) != LpStatus::Optimal) return out;
-    z = z0 + y;
+    const Vec z = z0 + y;
     out.relaxed = true;
     out.z = z;
-    const Scalar lim = level + (use_t ? z(kLpDim - 1) : Scalar(0));
-    const Range<Scalar> r = range_on(h_of(z), Scalar(0), Scalar(1));
-    const Scalar viol = (r.max - lim) > (-lim - r.min) ? (r.max - lim) : (-lim - r.min);
+    Scalar sp, vp, sm, vm;
+    const Scalar viol = P.violation(z, sp, vp, sm, vm);
     if (viol <= Scalar(1e-12)) {
       out.ok = true;
-      out.z = z;
       for (int i = 0; i < np && out.n_active < 4; ++i)
         for (int sg = 0; sg < 2; ++sg)
           if (lam(2 * i + sg) > Scalar(0) && out.n_active < 4) {
@@ -488,17 +517,37 @@ SipResult<Scalar> solve_sip(const AffineHN<Scalar>& H, const Scalar (&scale)[kMa
           }
       return out;
     }
-    // Keep the points whose rows are active, then add the worst points of the exact range.
-    int keep = 0;
+    // Keep the points whose rows are active, then add the worst points of the exact check.
     if (np >= 60) {
+      int keep = 0;
       for (int i = 0; i < np; ++i)
         if (lam(2 * i) > Scalar(0) || lam(2 * i + 1) > Scalar(0)) pts[keep++] = pts[i];
       np = keep;
     }
-    if (r.max - lim > Scalar(1e-12) && np < 64) pts[np++] = r.arg_max;
-    if (-lim - r.min > Scalar(1e-12) && np < 64) pts[np++] = r.arg_min;
+    if (vp > Scalar(1e-12) && np < 64) pts[np++] = sp;
+    if (vm > Scalar(1e-12) && np < 64) pts[np++] = sm;
   }
   return out;
+}
+
+/// A t that makes z0 strictly feasible for the weighted problem (use_t), or a negative value if none found.
+template <class Scalar>
+Scalar strict_start_t(const SipProblem<Scalar>& P, Eigen::Matrix<Scalar, kLpDim, 1> z0) {
+  using std::fabs;
+  const PlanPoly<Scalar> h = P.h_of(z0);
+  Scalar worst = Scalar(-1);
+  for (int i = 1; i < 256; ++i) {
+    const Scalar s = Scalar(i) / Scalar(256);
+    const Scalar q = (fabs(h(s)) - Scalar(1)) / SipProblem<Scalar>::phi(s);
+    if (q > worst) worst = q;
+  }
+  Scalar add = (worst > Scalar(0) ? worst : Scalar(0)) + Scalar(0.01);
+  for (int k = 0; k < 60; ++k, add *= Scalar(2)) {
+    z0(kLpDim - 1) = Scalar(1) + add;
+    Scalar a, b, c, d;
+    if (P.violation(z0, a, b, c, d) < Scalar(0)) return z0(kLpDim - 1);
+  }
+  return Scalar(-1);
 }
 
 template <class Scalar>
@@ -543,14 +592,18 @@ Result<Reachability<Scalar>> reachable_attitudes_degree(const SystemParams<Scala
     const detail::BSlice<Scalar> b = detail::b_slice(H.base, z0(0), bounds);
     z0(1) = (b.L + b.U) / Scalar(2) * scale[0];
   } else {
-    // Minimise max |h| over (x, e) first; a strictly feasible start exists only if that is < 1.
+    // Minimise the weighted peak of |h| over (x, e) first; a strictly feasible start exists iff t < 1.
+    detail::SipProblem<Scalar> Pt{&H, {}, true, Scalar(0), true};
+    for (int k = 0; k < kMaxShape; ++k) Pt.scale[k] = scale[k];
     Vec zt = Vec::Zero();
     zt(0) = (R.bound_lo + R.bound_hi) / Scalar(2);
-    zt(detail::kLpDim - 1) = Scalar(1.9);
+    zt(detail::kLpDim - 1) = detail::strict_start_t(Pt, zt);
+    if (!(zt(detail::kLpDim - 1) > Scalar(0))) return make_result(R);
     Vec obj = Vec::Zero();
     obj(detail::kLpDim - 1) = Scalar(-1);
-    const auto mm = detail::solve_sip(H, scale, true, Scalar(0), true, Scalar(0), obj, zt, R.bound_lo, R.bound_hi, bounds);
-    if (!mm.ok || !(mm.z(detail::kLpDim - 1) < Scalar(1) - Scalar(1e-9))) return make_result(R);
+    const auto mm = detail::solve_sip(Pt, obj, zt, R.bound_lo, R.bound_hi, bounds);
+    if (!mm.relaxed || !(mm.z(detail::kLpDim - 1) < Scalar(1))) return make_result(R);
+    if (!mm.ok) return make_error<Reachability<Scalar>>(ErrorCode::SolverFailure, "the reachability LP did not converge (exchange method)");
     z0 = mm.z;
     z0(detail::kLpDim - 1) = Scalar(0);
   }
@@ -558,7 +611,9 @@ Result<Reachability<Scalar>> reachable_attitudes_degree(const SystemParams<Scala
   for (int e = 0; e < 2; ++e) {
     Vec obj = Vec::Zero();
     obj(0) = e == 0 ? Scalar(-1) : Scalar(1);
-    const auto s = detail::solve_sip(H, scale, true, Scalar(0), false, Scalar(1), obj, z0, R.bound_lo, R.bound_hi, bounds);
+    detail::SipProblem<Scalar> P{&H, {}, true, Scalar(0), false};
+    for (int k = 0; k < kMaxShape; ++k) P.scale[k] = scale[k];
+    const auto s = detail::solve_sip(P, obj, z0, R.bound_lo, R.bound_hi, bounds);
     if (!s.ok)
       return make_error<Reachability<Scalar>>(ErrorCode::SolverFailure,
                                               "the reachability LP did not converge (exchange method)");
@@ -607,27 +662,28 @@ Result<ShapeChoice<Scalar>> max_margin_shape(const SystemParams<Scalar>& params,
   if (!Hr) return {{}, Hr.status};
   Scalar scale[kMaxShape];
   detail::shape_scales(Hr.value, scale);
-  Vec z0 = Vec::Zero();
-  {  // start: zero shape, t above the peak |h| it gives (strictly feasible)
-    PlanPoly<Scalar> h = detail::poly_axpy(theta_fin(0), Hr.value.base.hx, Hr.value.base.h0);
-    const Range<Scalar> r = range_on(h, Scalar(0), Scalar(1));
-    const Scalar peak = std::fabs(r.min) > std::fabs(r.max) ? std::fabs(r.min) : std::fabs(r.max);
-    z0(detail::kLpDim - 1) = peak + Scalar(0.5);
-  }
+  detail::SipProblem<Scalar> P{&Hr.value, {}, false, theta_fin(0), true};
+  for (int k = 0; k < kMaxShape; ++k) P.scale[k] = scale[k];
+  Vec z0 = Vec::Zero();  // start: the zero shape, with a t large enough to be strictly feasible
+  z0(detail::kLpDim - 1) = detail::strict_start_t(P, z0);
+  if (!(z0(detail::kLpDim - 1) > Scalar(0)))
+    return make_error<ShapeChoice<Scalar>>(ErrorCode::SolverFailure, "no start point for the margin LP");
   Vec obj = Vec::Zero();
   obj(detail::kLpDim - 1) = Scalar(-1);
-  const auto s = detail::solve_sip(Hr.value, scale, false, theta_fin(0), true, Scalar(0), obj, z0, Scalar(0), Scalar(0),
-                                   bounds);
-  // The LP over finitely many points bounds the true minimum from below: >= 1 already proves infeasibility.
+  const auto s = detail::solve_sip(P, obj, z0, Scalar(0), Scalar(0), bounds);
+  // The LP over finitely many points bounds the optimum from below: t >= 1 there proves infeasibility.
   if (s.relaxed && !(s.z(detail::kLpDim - 1) < Scalar(1)))
     return make_error<ShapeChoice<Scalar>>(ErrorCode::Unreachable,
                                            "no shape keeps |h(w)| < 1 on the whole path for this goal (Eq. 27)");
-  if (!s.ok)
-    return make_error<ShapeChoice<Scalar>>(ErrorCode::SolverFailure, "the margin LP did not converge (exchange method)");
-  const Scalar t = s.z(detail::kLpDim - 1);
+  if (!s.relaxed)
+    return make_error<ShapeChoice<Scalar>>(ErrorCode::SolverFailure, "the margin LP could not be solved");
+  // Once the weighted margin saturates the problem is a pure feasibility one, where the exchange
+  // converges only linearly; any iterate whose exact max |h| is < 1 is a valid shape, and its margin
+  // is measured exactly here.
+  const Range<Scalar> rr = range_on(P.h_of(s.z), Scalar(0), Scalar(1));
+  const Scalar t = std::fabs(rr.min) > std::fabs(rr.max) ? std::fabs(rr.min) : std::fabs(rr.max);
   if (!(t < Scalar(1)))
-    return make_error<ShapeChoice<Scalar>>(ErrorCode::Unreachable,
-                                           "no shape keeps |h(w)| < 1 on the whole path for this goal (Eq. 27)");
+    return make_error<ShapeChoice<Scalar>>(ErrorCode::SolverFailure, "the margin LP did not converge (exchange method)");
   for (int k = 0; k < sc.n_shape; ++k) sc.e[k] = s.z(1 + k) / scale[k];
   sc.margin = Scalar(1) - t;
   return make_result(sc);
