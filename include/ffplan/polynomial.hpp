@@ -95,6 +95,24 @@ int real_roots_in(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scalar (
   if (deg <= 0) return 0;
   Polynomial<Scalar, Cap> q = p;
   q.n = deg + 1;
+  if (deg == 1) {
+    const Scalar x = -q.c[0] / q.c[1];
+    if (x > a && x < b) roots[0] = x;
+    return (x > a && x < b) ? 1 : 0;
+  }
+  if (deg == 2) {  // closed form, the numerically stable way round
+    using std::sqrt;
+    const Scalar A = q.c[2], B = q.c[1], C = q.c[0];
+    const Scalar disc = B * B - Scalar(4) * A * C;
+    if (disc < Scalar(0)) return 0;
+    const Scalar qq = -(B + (B < Scalar(0) ? -sqrt(disc) : sqrt(disc))) / Scalar(2);
+    Scalar r1 = qq / A, r2 = (qq != Scalar(0)) ? C / qq : r1;
+    if (r1 > r2) { const Scalar t = r1; r1 = r2; r2 = t; }
+    int count = 0;
+    if (r1 > a && r1 < b) roots[count++] = r1;
+    if (r2 > a && r2 < b && r2 != r1) roots[count++] = r2;
+    return count;
+  }
   Scalar pts[Cap + 1];
   int np = 0;
   pts[np++] = a;

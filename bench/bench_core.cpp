@@ -1,0 +1,189 @@
+// ffplan C++ benchmarks. Each line prints the median time per call of ffplan's way and of a
+// baseline measured in the same run (what a user would otherwise write), and their ratio.
+// Not a test: nothing here asserts a time.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <ffplan/ffplan.hpp>
+#include <ffplan/verify.hpp>
+
+using namespace ffplan;
+using Clock = std::chrono::steady_clock;
+
+static volatile double g_sink = 0;  // keeps results alive
+
+// Median over `reps` batches of the per-call time of f(), in seconds; each batch runs long enough.
+template <class F>
+double median_time(F f, int reps = 15) {
+  int inner = 1;
+  for (;;) {  // calibrate: a batch of at least ~2 ms
+    const auto t0 = Clock::now();
+    for (int i = 0; i < inner; ++i) f();
+    const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (dt > 2e-3 || inner > (1 << 24)) break;
+    inner *= 2;
+  }
+  std::vector<double> v;
+  for (int r = 0; r < reps; ++r) {
+    const auto t0 = Clock::now();
+    for (int i = 0; i < inner; ++i) f();
+    v.push_back(std::chrono::duration<double>(Clock::now() - t0).count() / inner);
+  }
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+static void row(const char* what, double t_ffplan, const char* base, double t_base, const char* note = "") {
+  auto fmt = [](double t, char* buf) {
+    if (t < 1e-6) std::snprintf(buf, 32, "%8.1f ns", t * 1e9);
+    else if (t < 1e-3) std::snprintf(buf, 32, "%8.2f us", t * 1e6);
+    else std::snprintf(buf, 32, "%8.2f ms", t * 1e3);
+  };
+  char a[32], b[32];
+  fmt(t_ffplan, a);
+  fmt(t_base, b);
+  std::printf("%-44s %s | %-38s %s | ratio %8.1fx %s\n", what, a, base, b, t_base / t_ffplan, note);
+}
+
+int main() {
+  const double d = pi<double>() / 180;
+  const SystemParams<double> p = SystemParams<double>::paper_example();
+  const Vector3<double> a(10 * d, 40 * d, 45 * d), g(-45 * d, 60 * d, 70 * d);
+  const double T = 10;
+  std::printf("ffplan %s C++ benchmarks (median of 15 batches; ratio = baseline / ffplan)\n\n", FFPLAN_VERSION_STRING);
+
+  // 1. Plan construction with exact feasibility vs a straightforward dense solve of Eq. 30
+  //    (4x4 Vandermonde system by LU) plus h' roots by the quadratic formula and end-point checks.
+  const double t_plan = median_time([&] { g_sink = g_sink + plan(p, a, g, T, 1.0).value.h_range.min; });
+  const auto naive_plan = [&] {
+    const auto c = cm_coefficients(p).value;
+    const Vector3<double> i = cm_forward(c, a), f = cm_forward(c, g);
+    Eigen::Matrix4d M;
+    Eigen::Vector4d rhs;
+    const double wi = i(2), wf = f(2), b4 = 1.0;
+    M << 1, wi, wi * wi, wi * wi * wi, 1, wf, wf * wf, wf * wf * wf, 0, 1, 2 * wi, 3 * wi * wi, 0, 1, 2 * wf, 3 * wf * wf;
+    rhs << i(0) - b4 * std::pow(wi, 4), f(0) - b4 * std::pow(wf, 4), -i(1) - 4 * b4 * std::pow(wi, 3),
+        -f(1) - 4 * b4 * std::pow(wf, 3);
+    const Eigen::Vector4d b = M.partialPivLu().solve(rhs);
+    // h(w) = (-(b1 + 2 b2 w + 3 b3 w^2 + 4 b4 w^3) - a1) / (2 a3); h'(w) = -(2 b2 + 6 b3 w + 12 b4 w^2) / (2 a3)
+    const double A = 12 * b4, B = 6 * b(3), C = 2 * b(2);
+    double hmin = 1e300;
+    auto h = [&](double w) { return (-(b(1) + 2 * b(2) * w + 3 * b(3) * w * w + 4 * b4 * w * w * w) - c.alpha1) / (2 * c.alpha3); };
+    hmin = std::min(h(wi), h(wf));
+    const double disc = B * B - 4 * A * C;
+    if (disc >= 0)
+      for (double s : {-1.0, 1.0}) {
+        const double w = (-B + s * std::sqrt(disc)) / (2 * A);
+        if (w > std::min(wi, wf) && w < std::max(wi, wf)) hmin = std::min(hmin, h(w));
+      }
+    g_sink = g_sink + hmin;
+  };
+  const double t_naive_plan = median_time(naive_plan);
+  row("plan() with exact feasibility", t_plan, "dense LU of Eq. 30 + quadratic roots", t_naive_plan,
+      "(goal: < 1 us)");
+
+  // 2. Evaluating theta, theta_dot, theta_ddot and tau at 1000 times vs central differences of
+  //    the analytic angles (what one does without the chain rule).
+  const Plan<double> pl = plan(p, a, g, T, 1.0).value;
+  const double t_eval = median_time([&] {
+    double acc = 0;
+    for (int k = 0; k < 1000; ++k) acc += evaluate(pl, T * k / 999.0).value.tau(0);
+    g_sink = g_sink + acc;
+  });
+  const double t_fd = median_time([&] {
+    double acc = 0;
+    const double hstep = 1e-4;
+    for (int k = 0; k < 1000; ++k) {
+      const double t = T * k / 999.0;
+      const Vector3<double> x0 = evaluate(pl, t - hstep).value.theta, x1 = evaluate(pl, t).value.theta,
+                            x2 = evaluate(pl, t + hstep).value.theta;
+      const Vector3<double> xd = (x2 - x0) / (2 * hstep), xdd = (x2 - 2 * x1 + x0) / (hstep * hstep);
+      const Vector2<double> q(x1(1) - x1(0), x1(2) - x1(1)), qd(xd(1) - xd(0), xd(2) - xd(1)),
+          qdd(xdd(1) - xdd(0), xdd(2) - xdd(1));
+      acc += joint_torques(p, q, qd, qdd)(0);
+    }
+    g_sink = g_sink + acc;
+  });
+  row("evaluate() x1000 (analytic chain rule)", t_eval, "x1000 by central differences", t_fd);
+  // cost of each step of one evaluation
+  const double t_tau = median_time([&] {
+    g_sink = g_sink + joint_torques(p, Vector2<double>(0.3, 0.2), Vector2<double>(0.1, 0.1), Vector2<double>(0.0, 0.1))(0);
+  });
+  std::printf("    of which joint_torques() (Eq. 1 with Christoffel C): %.1f ns per call\n", t_tau * 1e9);
+
+  // 3. Exact reachable interval vs the paper's grid scan (theta0_fin over [-360, 360] deg, b4 over
+  //    (-100, 100)), step 0.5 deg x 0.5.
+  const double t_reach = median_time([&] { g_sink = g_sink + reachable_attitudes(p, a, 60 * d, 70 * d).value.lo; });
+  double glo = 1e9, ghi = -1e9;
+  const auto grid = [&] {
+    glo = 1e9;
+    ghi = -1e9;
+    for (double x = -360; x <= 360; x += 0.5)
+      for (double b4 = -100; b4 <= 100; b4 += 0.5)
+        if (plan(p, a, Vector3<double>(x * d, 60 * d, 70 * d), T, b4)) {
+          glo = std::min(glo, x);
+          ghi = std::max(ghi, x);
+          break;
+        }
+  };
+  const double t_grid = median_time(grid, 3);
+  const auto R = reachable_attitudes(p, a, 60 * d, 70 * d).value;
+  char note[160];
+  std::snprintf(note, sizeof note, "exact (%.4f, %.4f) deg, grid [%.1f, %.1f] deg", R.lo / d, R.hi / d, glo, ghi);
+  row("reachable_attitudes() exact", t_reach, "grid scan 0.5 deg x 0.5 (1441x401)", t_grid, note);
+
+  // 4. Exact b4 interval vs a scan of b4 over (-200, 200) step 0.01.
+  const double t_bi = median_time([&] { g_sink = g_sink + b4_interval(p, a, g).value.lo; });
+  double blo = 1e9, bhi = -1e9;
+  const double t_bgrid = median_time(
+      [&] {
+        blo = 1e9;
+        bhi = -1e9;
+        for (double b4 = -200; b4 <= 200; b4 += 0.01)
+          if (plan(p, a, g, T, b4)) {
+            blo = std::min(blo, b4);
+            bhi = std::max(bhi, b4);
+          }
+      },
+      3);
+  const auto BI = b4_interval(p, a, g).value;
+  std::snprintf(note, sizeof note, "exact (%.4f, %.4f), grid [%.2f, %.2f]", BI.lo, BI.hi, blo, bhi);
+  row("b4_interval() exact", t_bi, "grid scan step 0.01 (40001 plans)", t_bgrid, note);
+  for (int n : {5, 7, 9}) {
+    const double t_n = median_time(
+        [&] { g_sink = g_sink + reachable_attitudes_degree(p, a, 60 * d, 70 * d, n, B4Bounds<double>::unbounded()).value.hi; }, 5);
+    std::printf("    reachable_attitudes_degree(n = %d): %.2f ms per call\n", n, t_n * 1e3);
+  }
+
+  // 5. CVODE attitude verification (rtol 1e-10) vs fixed-step RK4 at a step giving a similar error.
+  VerifyOptions vo;
+  const auto chk = verify_attitude(pl, vo).value;
+  const double t_cv = median_time([&] { g_sink = g_sink + verify_attitude(pl, vo).value.max_error; }, 5);
+  const InertiaConstants<double> k = inertia_constants(p);
+  auto f = [&](double t, double th0) {
+    const auto s = evaluate(pl, t).value;
+    return spacecraft_rate_absolute(k, Vector3<double>(th0, s.theta(1), s.theta(2)), s.theta_dot(1), s.theta_dot(2));
+  };
+  int nsteps = 250;
+  double rk_err = 1;
+  auto rk4 = [&](int n) {
+    double y = pl.theta_in(0), t = 0, h = T / n, err = 0;
+    for (int i = 0; i < n; ++i) {
+      const double k1 = f(t, y), k2 = f(t + h / 2, y + h / 2 * k1), k3 = f(t + h / 2, y + h / 2 * k2), k4 = f(t + h, y + h * k3);
+      y += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+      t += h;
+      err = std::max(err, std::fabs(y - evaluate(pl, t).value.theta(0)));
+    }
+    return err;
+  };
+  while ((rk_err = rk4(nsteps)) > chk.max_error && nsteps < (1 << 20)) nsteps *= 2;
+  const double t_rk = median_time([&] { g_sink = g_sink + rk4(nsteps); }, 5);
+  std::snprintf(note, sizeof note, "CVODE %ld steps, %ld rhs, err %.1e; RK4 %d steps, err %.1e", chk.steps, chk.rhs_evals,
+                chk.max_error, nsteps, rk_err);
+  row("verify_attitude() CVODE Adams rtol 1e-10", t_cv, "fixed-step RK4, same error or better", t_rk, note);
+  return 0;
+}
