@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include <Eigen/Core>
+
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -52,49 +54,58 @@ struct SunContext {
   SunContext& operator=(const SunContext&) = delete;
 };
 
-/// A right-hand side theta0_dot = f(t, theta0) with its own user data, and a CVODE run over [0, T].
-template <class Fn>
-struct ScalarOde {
+/// A right-hand side y_dot = f(t, y) for an N-state system, with its own user data.
+template <int N, class Fn>
+struct SystemOde {
   Fn fn;
   bool failed = false;
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
-    auto* self = static_cast<ScalarOde*>(user);
-    double out = 0;
-    if (!self->fn(static_cast<double>(t), static_cast<double>(NV_Ith_S(y, 0)), out) || !std::isfinite(out)) {
+    auto* self = static_cast<SystemOde*>(user);
+    Eigen::Matrix<double, N, 1> x, dx;
+    for (int i = 0; i < N; ++i) x(i) = static_cast<double>(NV_Ith_S(y, i));
+    if (!self->fn(static_cast<double>(t), x, dx) || !dx.allFinite()) {
       self->failed = true;
       return -1;
     }
-    NV_Ith_S(ydot, 0) = static_cast<sunrealtype>(out);
+    for (int i = 0; i < N; ++i) NV_Ith_S(ydot, i) = static_cast<sunrealtype>(dx(i));
     return 0;
   }
 };
 
 }  // namespace detail
 
-/// Integrates theta0_dot = f(t, theta0) from y0 at t = 0 with CVODE (Adams, fixed-point iteration:
-/// the problem is non-stiff) and calls observe(i, t_i, theta0(t_i)) at n uniform times on [0, T].
-/// fn(t, y, out) returns false to signal a failure.
-template <class Fn, class Observe>
-Result<AttitudeCheck> integrate_scalar(Fn fn, double y0, double T, const VerifyOptions& opt, Observe observe) {
-  using R = Result<AttitudeCheck>;
+/// Work counters of one CVODE run.
+struct OdeStats {
+  long steps = 0;
+  long rhs_evals = 0;
+};
+
+/// Integrates y_dot = f(t, y) (N states) from y0 at t = 0 with CVODE (Adams, fixed-point iteration:
+/// the problems here are non-stiff) and calls observe(i, t_i, y(t_i)) at opt.n_check uniform times on
+/// [0, T]. fn(t, y, dy) returns false to signal a failure. CVODE failures come back as errors.
+template <int N, class Fn, class Observe>
+Result<OdeStats> integrate_system(Fn fn, const Eigen::Matrix<double, N, 1>& y0, double T, const VerifyOptions& opt,
+                                  Observe observe) {
+  using R = Result<OdeStats>;
   if (!(opt.rtol > 0) || !(opt.atol > 0) || !std::isfinite(opt.rtol) || !std::isfinite(opt.atol))
-    return make_error<AttitudeCheck>(ErrorCode::ToleranceInvalid, "rtol and atol must be finite and > 0");
+    return make_error<OdeStats>(ErrorCode::ToleranceInvalid, "rtol and atol must be finite and > 0");
   if (!(T > 0) || !std::isfinite(T))
-    return make_error<AttitudeCheck>(ErrorCode::DurationInvalid, "duration T must be finite and > 0 s");
+    return make_error<OdeStats>(ErrorCode::DurationInvalid, "duration T must be finite and > 0 s");
+  if (!y0.allFinite()) return make_error<OdeStats>(ErrorCode::AngleNotFinite, "the initial state must be finite");
   const int n = opt.n_check < 2 ? 2 : opt.n_check;
   detail::SunContext sc;
-  if (!sc.ctx) return make_error<AttitudeCheck>(ErrorCode::SolverFailure, "SUNContext_Create failed");
-  detail::ScalarOde<Fn> ode{fn};
-  N_Vector y = N_VNew_Serial(1, sc.ctx);
+  if (!sc.ctx) return make_error<OdeStats>(ErrorCode::SolverFailure, "SUNContext_Create failed");
+  detail::SystemOde<N, Fn> ode{fn};
+  N_Vector y = N_VNew_Serial(N, sc.ctx);
   void* mem = CVodeCreate(CV_ADAMS, sc.ctx);
   SUNNonlinearSolver nls = y ? SUNNonlinSol_FixedPoint(y, 0, sc.ctx) : nullptr;
   R out{};
-  auto fail = [&](const char* msg) { out = make_error<AttitudeCheck>(ErrorCode::SolverFailure, msg); };
+  auto fail = [&](const char* msg) { out = make_error<OdeStats>(ErrorCode::SolverFailure, msg); };
   if (!y || !mem || !nls) {
     fail("CVODE could not be set up (out of memory)");
   } else {
-    NV_Ith_S(y, 0) = static_cast<sunrealtype>(y0);
-    if (CVodeInit(mem, &detail::ScalarOde<Fn>::rhs, 0, y) != CV_SUCCESS ||
+    for (int i = 0; i < N; ++i) NV_Ith_S(y, i) = static_cast<sunrealtype>(y0(i));
+    if (CVodeInit(mem, &detail::SystemOde<N, Fn>::rhs, 0, y) != CV_SUCCESS ||
         CVodeSStolerances(mem, static_cast<sunrealtype>(opt.rtol), static_cast<sunrealtype>(opt.atol)) != CV_SUCCESS ||
         CVodeSetUserData(mem, &ode) != CV_SUCCESS || CVodeSetNonlinearSolver(mem, nls) != CV_SUCCESS ||
         CVodeSetMaxNumSteps(mem, opt.max_steps) != CV_SUCCESS ||
@@ -103,6 +114,7 @@ Result<AttitudeCheck> integrate_scalar(Fn fn, double y0, double T, const VerifyO
     } else {
       observe(0, 0.0, y0);
       bool ok = true;
+      Eigen::Matrix<double, N, 1> yi;
       for (int i = 1; i < n && ok; ++i) {
         const double ti = (i == n - 1) ? T : T * double(i) / double(n - 1);
         sunrealtype tret = 0;
@@ -112,14 +124,15 @@ Result<AttitudeCheck> integrate_scalar(Fn fn, double y0, double T, const VerifyO
                           : "CVODE failed to reach the requested time (step limit, tolerance or convergence failure)");
           ok = false;
         } else {
-          observe(i, ti, static_cast<double>(NV_Ith_S(y, 0)));
+          for (int j = 0; j < N; ++j) yi(j) = static_cast<double>(NV_Ith_S(y, j));
+          observe(i, ti, yi);
         }
       }
       if (ok) {
         long ns = 0, nf = 0;
         CVodeGetNumSteps(mem, &ns);
         CVodeGetNumRhsEvals(mem, &nf);
-        out = make_result(AttitudeCheck{0, 0, static_cast<double>(NV_Ith_S(y, 0)), ns, nf});
+        out = make_result(OdeStats{ns, nf});
       }
     }
   }
@@ -133,24 +146,24 @@ Result<AttitudeCheck> integrate_scalar(Fn fn, double y0, double T, const VerifyO
 template <class Scalar>
 Result<AttitudeCheck> verify_attitude(const Plan<Scalar>& pl, const VerifyOptions& opt = VerifyOptions{}) {
   const InertiaConstants<double> k = inertia_constants(pl.params.template cast<double>());
-  auto rhs = [&](double t, double th0, double& out) {
+  using V1 = Eigen::Matrix<double, 1, 1>;
+  auto rhs = [&](double t, const V1& y, V1& dy) {
     const auto st = evaluate(pl, static_cast<Scalar>(t));
     if (!st) return false;
-    const Vector3<double> th(th0, double(st.value.theta(1)), double(st.value.theta(2)));
-    out = spacecraft_rate_absolute(k, th, double(st.value.theta_dot(1)), double(st.value.theta_dot(2)));  // Eq. 4
+    const Vector3<double> th(y(0), double(st.value.theta(1)), double(st.value.theta(2)));
+    dy(0) = spacecraft_rate_absolute(k, th, double(st.value.theta_dot(1)), double(st.value.theta_dot(2)));  // Eq. 4
     return true;
   };
-  double max_err = 0, last_err = 0;
-  auto observe = [&](int, double t, double th0) {
-    const double e = std::fabs(th0 - double(evaluate(pl, static_cast<Scalar>(t)).value.theta(0)));
+  double max_err = 0, last_err = 0, last = 0;
+  auto observe = [&](int, double t, const V1& y) {
+    const double e = std::fabs(y(0) - double(evaluate(pl, static_cast<Scalar>(t)).value.theta(0)));
     if (e > max_err) max_err = e;
     last_err = e;
+    last = y(0);
   };
-  auto r = integrate_scalar(rhs, double(pl.theta_in(0)), double(pl.T), opt, observe);
-  if (!r) return r;
-  r.value.max_error = max_err;
-  r.value.final_error = last_err;
-  return r;
+  const auto r = integrate_system<1>(rhs, V1(double(pl.theta_in(0))), double(pl.T), opt, observe);
+  if (!r) return {{}, r.status};
+  return make_result(AttitudeCheck{max_err, last_err, last, r.value.steps, r.value.rhs_evals});
 }
 
 }  // namespace ffplan
