@@ -303,13 +303,25 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
   R.empty = false;
   R.lo = detail::bisect_boundary(inside, xs, xa);
   R.hi = detail::bisect_boundary(inside, xs, xb);
+  const Scalar w_mid = A.w_in + dw / Scalar(2);
   for (int e = 0; e < 2; ++e) {
     ReachEnd<Scalar>& end = e == 0 ? R.at_lo : R.at_hi;
     end.theta0 = e == 0 ? R.lo : R.hi;
-    const detail::BSlice<Scalar> b = detail::b_slice(A, end.theta0, bounds);
-    end.b4 = (b.L + b.U) / Scalar(2);
-    end.lower = b.aL;
-    end.upper = b.aU;
+    const Scalar n_mid = detail::poly_axpy(end.theta0, A.hx, A.h0)(Scalar(0.5));
+    const Scalar tol = Scalar(1e-7);
+    if (fabs(n_mid) > Scalar(1) - tol) {
+      // Limited by h(w_mid) = +-1, which b_4 cannot change (its term vanishes at s = 1/2). The b_4
+      // window shrinks like the square root of the distance to the end: take it a little inside.
+      end.lower = end.upper = ActiveConstraint<Scalar>{n_mid > 0 ? Active::HUpper : Active::HLower, w_mid};
+      Scalar x_in = end.theta0 + (e == 0 ? Scalar(1) : Scalar(-1)) * tol * (R.hi - R.lo);
+      const detail::BSlice<Scalar> b = detail::b_slice(A, x_in, bounds);
+      end.b4 = (b.L + b.U) / Scalar(2);
+    } else {
+      const detail::BSlice<Scalar> b = detail::b_slice(A, end.theta0, bounds);
+      end.b4 = (b.L + b.U) / Scalar(2);
+      end.lower = b.aL;
+      end.upper = b.aU;
+    }
   }
   return make_result(R);
 }
