@@ -29,13 +29,38 @@ configure: deps
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
-demo: build
+# The Python package: a .venv with the build and test tools, and ffplan installed into it
+# (pip install --no-build-isolation with a kept build folder, so a rebuild only recompiles what changed).
+PY_BUILD ?= $(BUILD)-python
+PY_SOURCES := pyproject.toml CMakeLists.txt $(wildcard cmake/*) $(wildcard include/ffplan/*.hpp) \
+  $(shell find python -type f -not -path '*/__pycache__/*' 2>/dev/null)
+
+$(VENV)/.deps-stamp: | deps
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check $(PIP_PACKAGES)
+	touch $@
+
+$(VENV)/.ffplan-stamp: $(VENV)/.deps-stamp $(PY_SOURCES)
+	CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) $(PY) -m pip install -q --disable-pip-version-check --no-build-isolation \
+	  --config-settings=build-dir=$(PY_BUILD) .
+	touch $@
+
+venv: $(VENV)/.ffplan-stamp
+
+demo: build venv
 	./$(BUILD)/examples/paper_example $(BUILD)/paper_example.csv
+	@echo
+	$(VENV)/bin/ffplan example --out ffplan-out
+	@echo
+	@echo "Figures (after the paper's Figs. 2-6), the GIF and the trajectory (CSV, JSON) are in $(CURDIR)/ffplan-out/"
 
 test-cpp: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-test: test-cpp
+test-python: venv
+	$(PY) -m pytest -q tests/python
+
+test: test-cpp test-python
 
 clean:
-	rm -rf $(BUILD)
+	rm -rf $(BUILD) $(PY_BUILD) ffplan-out

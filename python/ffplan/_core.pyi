@@ -1,0 +1,203 @@
+"""Type stubs of ffplan._core, the pybind11 bindings of the ffplan C++ core.
+
+Radians and seconds. Array arguments accept anything numpy converts to real numbers; a single
+configuration has shape (k,), a batch (N, k); results follow the same form.
+Paper: Papadopoulos & Nanos, "On Configuration Planning for Free-floating Space Robots".
+"""
+import enum
+from typing import Iterator
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__version__: str
+
+class ErrorCode(enum.StrEnum):
+    """Every way an ffplan core call can fail (ffplan::ErrorCode, in the core's order)."""
+    Ok = "Ok"
+    ParamNotFinite = "ParamNotFinite"
+    MassNotPositive = "MassNotPositive"
+    InertiaNotPositive = "InertiaNotPositive"
+    LengthNegative = "LengthNegative"
+    MountNotAtCM = "MountNotAtCM"
+    DegenerateCoupling = "DegenerateCoupling"
+    AngleNotFinite = "AngleNotFinite"
+    InverseOutOfDomain = "InverseOutOfDomain"
+    BranchInvalid = "BranchInvalid"
+    DurationInvalid = "DurationInvalid"
+    ShapeNotFinite = "ShapeNotFinite"
+    JointDoesNotMove = "JointDoesNotMove"
+    SingularEndpoint = "SingularEndpoint"
+    DifferentBranches = "DifferentBranches"
+    HOutOfRange = "HOutOfRange"
+    TimeNotFinite = "TimeNotFinite"
+    Unreachable = "Unreachable"
+    BoundsInvalid = "BoundsInvalid"
+    ToleranceInvalid = "ToleranceInvalid"
+    SolverFailure = "SolverFailure"
+    ChartBoundary = "ChartBoundary"
+    SingularJacobian = "SingularJacobian"
+    NoConvergence = "NoConvergence"
+
+class FfplanError(ValueError):
+    """An ffplan core call failed; .code is the ErrorCode."""
+    code: ErrorCode | None
+
+class PlanningError(FfplanError):
+    """plan() cannot plan this goal; .code is the ErrorCode (e.g. HOutOfRange)."""
+
+class SystemParams:
+    """Masses (kg), inertias (kg m^2) and lengths (m) of spacecraft + 2-link arm (Fig. 1, Table 1)."""
+    def __init__(self, m: ArrayLike, I: ArrayLike, l: ArrayLike, r: ArrayLike) -> None: ...
+    @staticmethod
+    def paper_example() -> SystemParams:
+        """Table 1 of the paper (r0 = 0)."""
+    @property
+    def m(self) -> NDArray[np.float64]: ...
+    @property
+    def I(self) -> NDArray[np.float64]: ...
+    @property
+    def l(self) -> NDArray[np.float64]: ...
+    @property
+    def r(self) -> NDArray[np.float64]: ...
+    @property
+    def total_mass(self) -> float: ...
+
+class Peaks:
+    """Peak magnitudes over a maneuver."""
+    @property
+    def q_dot(self) -> NDArray[np.float64]: ...
+    @property
+    def theta0_dot(self) -> float: ...
+    @property
+    def tau(self) -> NDArray[np.float64]: ...
+
+class Trajectory:
+    """A plan sampled at times t (Plan.sample); attribute and mapping access."""
+    @property
+    def t(self) -> NDArray[np.float64]: ...
+    @property
+    def theta(self) -> NDArray[np.float64]: ...
+    @property
+    def theta_dot(self) -> NDArray[np.float64]: ...
+    @property
+    def theta_ddot(self) -> NDArray[np.float64]: ...
+    @property
+    def q(self) -> NDArray[np.float64]: ...
+    @property
+    def q_dot(self) -> NDArray[np.float64]: ...
+    @property
+    def q_ddot(self) -> NDArray[np.float64]: ...
+    @property
+    def tau(self) -> NDArray[np.float64]: ...
+    @property
+    def u(self) -> NDArray[np.float64]: ...
+    @property
+    def v(self) -> NDArray[np.float64]: ...
+    @property
+    def w(self) -> NDArray[np.float64]: ...
+    @property
+    def h(self) -> NDArray[np.float64]: ...
+    @staticmethod
+    def keys() -> list[str]: ...
+    def as_dict(self) -> dict[str, NDArray[np.float64]]: ...
+    def __getitem__(self, key: str) -> NDArray[np.float64]: ...
+    def __contains__(self, key: str) -> bool: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def __len__(self) -> int: ...
+
+class Plan:
+    """A planned rest-to-rest maneuver (Section III.B, Eqs. 17, 25-31). Made by plan()."""
+    @property
+    def b(self) -> NDArray[np.float64]:
+        """b_0..b_4 of u(w) = sum b_i w^i (Eq. 28)."""
+    @property
+    def b4(self) -> float: ...
+    @property
+    def degree(self) -> int: ...
+    @property
+    def T(self) -> float: ...
+    @property
+    def theta_in(self) -> NDArray[np.float64]: ...
+    @property
+    def theta_fin(self) -> NDArray[np.float64]: ...
+    @property
+    def branch(self) -> int: ...
+    @property
+    def turns(self) -> int: ...
+    @property
+    def h_min(self) -> float: ...
+    @property
+    def h_max(self) -> float: ...
+    @property
+    def w_at_h_min(self) -> float: ...
+    @property
+    def w_at_h_max(self) -> float: ...
+    @property
+    def h_in(self) -> float: ...
+    @property
+    def h_fin(self) -> float: ...
+    @property
+    def margin(self) -> float: ...
+    @property
+    def alpha(self) -> NDArray[np.float64]: ...
+    @property
+    def uvw_in(self) -> tuple[float, float, float]: ...
+    @property
+    def uvw_fin(self) -> tuple[float, float, float]: ...
+    @property
+    def params(self) -> SystemParams: ...
+    def peaks(self, n_samples: int = 2001) -> Peaks: ...
+    def sample(self, t: ArrayLike) -> Trajectory:
+        """State at times t (Eqs. 17a, 26, 28; torques by Eq. 1)."""
+
+class AttitudeCheck:
+    """What CVODE found integrating Eq. 4 along a plan."""
+    @property
+    def max_error(self) -> float: ...
+    @property
+    def final_error(self) -> float: ...
+    @property
+    def theta0_final(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def rhs_evals(self) -> int: ...
+
+def pfaffian(params: SystemParams, theta: ArrayLike) -> NDArray[np.float64]:
+    """[P, Q, R] of Eqs. 5-6."""
+def angular_momentum(params: SystemParams, theta: ArrayLike, theta_dot: ArrayLike) -> float | NDArray[np.float64]:
+    """Eq. 4."""
+def d_terms(params: SystemParams, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(d, D_j, D) of Appendix A, Eq. A1."""
+def reduced_inertia(params: SystemParams, q: ArrayLike) -> NDArray[np.float64]:
+    """H(q) of Eq. 1 (Eq. A2)."""
+def coriolis(params: SystemParams, q: ArrayLike, q_dot: ArrayLike) -> NDArray[np.float64]:
+    """C(q, q_dot) of Eq. 1 (Christoffel symbols of H)."""
+def joint_torques(params: SystemParams, q: ArrayLike, q_dot: ArrayLike, q_ddot: ArrayLike) -> NDArray[np.float64]:
+    """Eq. 1."""
+def spacecraft_rate(params: SystemParams, q: ArrayLike, q_dot: ArrayLike) -> float | NDArray[np.float64]:
+    """Eqs. 2-3."""
+def cm_coefficients(params: SystemParams) -> NDArray[np.float64]:
+    """alpha0..alpha3 of Eq. 22."""
+def transform_forward(
+    params: SystemParams, theta: ArrayLike
+) -> tuple[float, float, float] | tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(u, v, w) of Eq. 25."""
+def transform_inverse(
+    params: SystemParams, u: ArrayLike, v: ArrayLike, w: ArrayLike, branch: int = 1, turns: int = 0
+) -> NDArray[np.float64]:
+    """Eq. 26."""
+def plan(
+    params: SystemParams, theta_in: ArrayLike, theta_fin: ArrayLike, T: float, b4: float = 1.0
+) -> Plan:
+    """Eqs. 28-31; raises PlanningError."""
+def verify_attitude(
+    params: SystemParams,
+    plan: Plan,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    n_check: int = 1001,
+    max_steps: int = 200000,
+) -> AttitudeCheck:
+    """CVODE on Eq. 4."""

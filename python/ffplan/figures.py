@@ -1,0 +1,268 @@
+"""Figures of a plan, after the paper's Figs. 2-6, and an animated GIF of the motion.
+
+Only drawing happens here: the angles, rates and torques come from the C++ core through
+``Plan.sample``. Body positions for drawing are placed from the angles with the geometry of the
+paper's Fig. 1, with the spacecraft CM put where the system CM stays at the origin (zero momentum).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import animation  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
+
+__all__ = ["body_positions", "spacecraft_half_side", "plot_all", "FIGURES"]
+
+#: file name -> what it reproduces
+FIGURES = {
+    "fig2_motion.png": "Fig. 2: motion snapshots of the space manipulator",
+    "fig3_angles.png": "Fig. 3: absolute angles",
+    "fig4_rates.png": "Fig. 4: joint rates and spacecraft rate",
+    "fig5_tau2_forearm.png": "Fig. 5: torque on the forearm",
+    "fig6_tau1_upper_arm.png": "Fig. 6: torque on the upper arm",
+}
+
+_C_SC, _C_L1, _C_L2 = "#4d4d4d", "#1f77b4", "#d62728"
+_C_START, _C_GOAL = "#2ca02c", "#9467bd"
+
+
+def _e(angle):
+    return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+
+
+def body_positions(params, theta) -> dict[str, np.ndarray]:
+    """Drawing positions (m) for absolute angles theta ((3,) or (N, 3), rad).
+
+    Returns c0, c1, c2 (body CMs), j1, j2 (joints) and ee (end effector), each (2,) or (N, 2),
+    laid out as in the paper's Fig. 1 (l_i: joint i to CM i, r_i: CM i to joint i+1) and shifted
+    so that the system CM, (m0 c0 + m1 c1 + m2 c2) / M, is at the origin.
+    """
+    th = np.asarray(theta, dtype=float)
+    m, l, r = params.m, params.l, params.r
+    e0, e1, e2 = _e(th[..., 0]), _e(th[..., 1]), _e(th[..., 2])
+    a1 = r[0] * e0 + l[1] * e1  # c1 - c0
+    a2 = a1 + r[1] * e1 + l[2] * e2  # c2 - c0
+    c0 = -(m[1] * a1 + m[2] * a2) / m.sum()
+    j1 = c0 + r[0] * e0
+    c1 = c0 + a1
+    j2 = c1 + r[1] * e1
+    c2 = c0 + a2
+    ee = c2 + r[2] * e2
+    return {"c0": c0, "j1": j1, "c1": c1, "j2": j2, "c2": c2, "ee": ee}
+
+
+def spacecraft_half_side(params) -> float:
+    """Half the side of the square drawn for the spacecraft: l0 when given, else 0.5 m."""
+    return float(params.l[0]) if params.l[0] > 0 else 0.5
+
+
+def _box(c0, theta0, half):
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float) * half
+    c, s = np.cos(theta0), np.sin(theta0)
+    rot = np.array([[c, -s], [s, c]])
+    return corners @ rot.T + c0
+
+
+def _draw_pose(ax, params, theta, *, color_sc=_C_SC, color1=_C_L1, color2=_C_L2, alpha=1.0, ls="-", lw=4.0,
+               label=None, zorder=2):
+    pos = body_positions(params, theta)
+    half = spacecraft_half_side(params)
+    box = Polygon(_box(pos["c0"], theta[0], half), closed=True, facecolor=color_sc if ls == "-" else "none",
+                  edgecolor=color_sc, alpha=0.18 * alpha if ls == "-" else alpha, lw=1.5, ls=ls, zorder=zorder)
+    ax.add_patch(box)
+    if ls == "-":
+        ax.add_patch(Polygon(_box(pos["c0"], theta[0], half), closed=True, facecolor="none", edgecolor=color_sc,
+                             alpha=alpha, lw=1.5, zorder=zorder))
+        # body axis of the spacecraft: shows theta0
+        tip = pos["c0"] + half * np.array([np.cos(theta[0]), np.sin(theta[0])])
+        ax.plot(*np.stack([pos["c0"], tip]).T, color=color_sc, lw=1.0, alpha=alpha, zorder=zorder)
+    ax.plot(*np.stack([pos["j1"], pos["j2"]]).T, color=color1, lw=lw, alpha=alpha, ls=ls, solid_capstyle="round",
+            zorder=zorder + 1, label=label)
+    ax.plot(*np.stack([pos["j2"], pos["ee"]]).T, color=color2, lw=lw, alpha=alpha, ls=ls, solid_capstyle="round",
+            zorder=zorder + 1)
+    ax.plot(*np.stack([pos["j1"], pos["j2"]]).T, "o", color="k", ms=3.5, alpha=alpha, zorder=zorder + 2)
+    ax.plot(*pos["ee"], "s", color=color2, ms=4, alpha=alpha, zorder=zorder + 2)
+    return pos
+
+
+def _workspace_limits(params, thetas):
+    pts = []
+    half = spacecraft_half_side(params)
+    for th in thetas:
+        pos = body_positions(params, th)
+        pts.append(_box(pos["c0"], th[0], half))
+        pts.extend([pos[k][None, :] for k in ("j1", "j2", "ee")])
+    pts = np.vstack(pts)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.15 * max(hi - lo)
+    return lo - pad, hi + pad
+
+
+def _deg(x):
+    return np.rad2deg(x)
+
+
+def fig2_motion(params, traj, plan, n_snap=6):
+    """Fig. 2: snapshots at n_snap equally spaced instants, start and goal ghosted in every panel."""
+    t = traj.t
+    idx = np.linspace(0, len(t) - 1, n_snap).round().astype(int)
+    th_all = traj.theta
+    lo, hi = _workspace_limits(params, th_all[:: max(1, len(t) // 40)])
+    ee_path = body_positions(params, th_all)["ee"]
+    ncol = 3
+    nrow = int(np.ceil(n_snap / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(11, 3.7 * nrow + 0.6), squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= n_snap:
+            ax.axis("off")
+            continue
+        i = idx[k]
+        _draw_pose(ax, params, th_all[0], color_sc=_C_START, color1=_C_START, color2=_C_START, alpha=0.55, ls="--",
+                   lw=1.5, label="start", zorder=1)
+        _draw_pose(ax, params, plan.theta_fin, color_sc=_C_GOAL, color1=_C_GOAL, color2=_C_GOAL, alpha=0.55,
+                   ls=":", lw=1.8, label="goal", zorder=1)
+        ax.plot(ee_path[:, 0], ee_path[:, 1], color="0.6", lw=0.8, ls="-", zorder=1, label="end-effector path")
+        _draw_pose(ax, params, th_all[i], label=None, zorder=3)
+        ax.plot(0, 0, marker="+", color="k", ms=10, mew=1.5, zorder=5, label="system CM (fixed)")
+        th = _deg(th_all[i])
+        ax.set_title(f"t = {t[i]:.2f} s\n" + r"$\theta$ = " + f"({th[0]:.1f}, {th[1]:.1f}, {th[2]:.1f})°", fontsize=9.5)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.grid(True, lw=0.3, alpha=0.5)
+        ax.tick_params(labelsize=8)
+        if k % ncol == 0:
+            ax.set_ylabel("y (m)")
+        if k >= n_snap - ncol:
+            ax.set_xlabel("x (m)")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    from matplotlib.lines import Line2D
+
+    handles += [Line2D([], [], color=_C_L1, lw=4), Line2D([], [], color=_C_L2, lw=4)]
+    labels += ["upper arm (link 1)", "forearm (link 2)"]
+    fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=8.5, frameon=False)
+    fig.suptitle("Fig. 2 (reproduced): motion of the free-floating space manipulator, "
+                 + r"$\theta_0$: " + f"{_deg(plan.theta_in[0]):.0f}° → {_deg(plan.theta_fin[0]):.0f}°, "
+                 + f"T = {plan.T:g} s, " + r"$b_4$" + f" = {plan.b4:g}", fontsize=11)
+    fig.tight_layout(rect=(0, 0.05, 1, 0.96))
+    return fig
+
+
+def _time_axes(title, ylabel, T):
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    ax.set_title(title, fontsize=11)
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_xlim(0, T)
+    ax.grid(True, lw=0.4, alpha=0.6)
+    ax.axhline(0, color="0.3", lw=0.6)
+    return fig, ax
+
+
+def fig3_angles(traj, plan):
+    fig, ax = _time_axes("Fig. 3 (reproduced): trajectories of the absolute angles", "angle (deg)", plan.T)
+    th = _deg(traj.theta)
+    names = [r"$\theta_0$ (spacecraft)", r"$\theta_1$ (upper arm)", r"$\theta_2$ (forearm)"]
+    for j, (name, c) in enumerate(zip(names, [_C_SC, _C_L1, _C_L2])):
+        ax.plot(traj.t, th[:, j], color=c, lw=2, label=name)
+        ax.plot([0], [_deg(plan.theta_in[j])], "o", color=c, ms=5)
+        ax.plot([plan.T], [_deg(plan.theta_fin[j])], "D", color=c, ms=5, mfc="none")
+    ax.plot([], [], "o", color="0.4", ms=5, label="start")
+    ax.plot([], [], "D", color="0.4", ms=5, mfc="none", label="goal")
+    ax.legend(loc="best", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def fig4_rates(traj, plan):
+    fig, ax = _time_axes("Fig. 4 (reproduced): joint rates and spacecraft rate", "rate (deg/s)", plan.T)
+    ax.plot(traj.t, _deg(traj.q_dot[:, 0]), color=_C_L1, lw=2, label=r"$\dot q_1$ (joint 1)")
+    ax.plot(traj.t, _deg(traj.q_dot[:, 1]), color=_C_L2, lw=2, label=r"$\dot q_2$ (joint 2)")
+    ax.plot(traj.t, _deg(traj.theta_dot[:, 0]), color=_C_SC, lw=2, ls="--", label=r"$\dot\theta_0$ (spacecraft)")
+    ax.legend(loc="best", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _fig_torque(traj, plan, j, title, color, label):
+    fig, ax = _time_axes(title, "torque (N m)", plan.T)
+    ax.plot(traj.t, traj.tau[:, j], color=color, lw=2, label=label)
+    k = int(np.argmax(np.abs(traj.tau[:, j])))
+    ax.plot(traj.t[k], traj.tau[k, j], "o", color=color, ms=5)
+    ax.annotate(f"peak {abs(traj.tau[k, j]):.3f} N m", (traj.t[k], traj.tau[k, j]), textcoords="offset points",
+                xytext=(8, -12 if traj.tau[k, j] > 0 else 8), fontsize=8.5)
+    ax.legend(loc="best", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def fig5_tau2(traj, plan):
+    return _fig_torque(traj, plan, 1, "Fig. 5 (reproduced): torque applied on the manipulator forearm", _C_L2,
+                       r"$\tau_2$ (joint 2, forearm), Eq. 1")
+
+
+def fig6_tau1(traj, plan):
+    return _fig_torque(traj, plan, 0, "Fig. 6 (reproduced): torque applied on the manipulator upper arm", _C_L1,
+                       r"$\tau_1$ (joint 1, upper arm), Eq. 1")
+
+
+def write_gif(params, traj, plan, path, frames=48, fps=12, dpi=80):
+    """Animated GIF of the motion (Pillow writer): the pose, the end-effector trail and the clock."""
+    n = len(traj.t)
+    idx = np.linspace(0, n - 1, frames).round().astype(int)
+    lo, hi = _workspace_limits(params, traj.theta[:: max(1, n // 40)])
+    ee = body_positions(params, traj.theta)["ee"]
+    fig, ax = plt.subplots(figsize=(5, 5))
+
+    def draw(k):
+        ax.clear()
+        i = idx[k]
+        _draw_pose(ax, params, traj.theta[0], color_sc=_C_START, color1=_C_START, color2=_C_START, alpha=0.5,
+                   ls="--", lw=1.5, label="start", zorder=1)
+        _draw_pose(ax, params, plan.theta_fin, color_sc=_C_GOAL, color1=_C_GOAL, color2=_C_GOAL, alpha=0.5, ls=":",
+                   lw=1.8, label="goal", zorder=1)
+        ax.plot(ee[: i + 1, 0], ee[: i + 1, 1], color="0.5", lw=1)
+        _draw_pose(ax, params, traj.theta[i], zorder=3)
+        ax.plot(0, 0, marker="+", color="k", ms=10, mew=1.5, zorder=5, label="system CM")
+        th = _deg(traj.theta[i])
+        ax.set_title(f"ffplan: t = {traj.t[i]:5.2f} s   " + r"$\theta$ = " + f"({th[0]:.1f}, {th[1]:.1f}, {th[2]:.1f})°",
+                     fontsize=9.5)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.grid(True, lw=0.3, alpha=0.5)
+        ax.legend(loc="upper left", fontsize=7.5)
+        return []
+
+    anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+    anim.save(str(path), writer=animation.PillowWriter(fps=fps), dpi=dpi)
+    plt.close(fig)
+
+
+def plot_all(params, plan, traj, out_dir, gif=True, dpi=120) -> list[Path]:
+    """Writes Figs. 2-6 (PNG) and, if gif, motion.gif into out_dir; returns the paths written."""
+    out = Path(out_dir)
+    written = []
+    makers = {
+        "fig2_motion.png": lambda: fig2_motion(params, traj, plan),
+        "fig3_angles.png": lambda: fig3_angles(traj, plan),
+        "fig4_rates.png": lambda: fig4_rates(traj, plan),
+        "fig5_tau2_forearm.png": lambda: fig5_tau2(traj, plan),
+        "fig6_tau1_upper_arm.png": lambda: fig6_tau1(traj, plan),
+    }
+    for name, make in makers.items():
+        fig = make()
+        fig.savefig(out / name, dpi=dpi)
+        plt.close(fig)
+        written.append(out / name)
+    if gif:
+        write_gif(params, traj, plan, out / "motion.gif")
+        written.append(out / "motion.gif")
+    return written
