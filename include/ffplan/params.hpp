@@ -43,24 +43,26 @@ struct SystemParams {
   }
 
   /// Checks every field; the first failure is reported with a message naming the field.
+  /// Supported ranges (so that no derived quantity overflows): masses and inertias in
+  /// [1e-12, 1e12], lengths in [0, 1e6] m.
   Status validate() const;
 };
 
 namespace detail {
-// Messages per field, [field][0] = not finite, [field][1] = out of range.
-inline const char* const kParamMessages[12][2] = {
-    {"m0 (spacecraft mass) is not finite", "m0 (spacecraft mass) must be > 0"},
-    {"m1 (upper-arm mass) is not finite", "m1 (upper-arm mass) must be > 0"},
-    {"m2 (forearm mass) is not finite", "m2 (forearm mass) must be > 0"},
-    {"I0 (spacecraft inertia) is not finite", "I0 (spacecraft inertia) must be > 0"},
-    {"I1 (upper-arm inertia) is not finite", "I1 (upper-arm inertia) must be > 0"},
-    {"I2 (forearm inertia) is not finite", "I2 (forearm inertia) must be > 0"},
-    {"l0 (spacecraft length l0) is not finite", "l0 (spacecraft length l0) must be >= 0"},
-    {"l1 (joint 1 to upper-arm CM) is not finite", "l1 (joint 1 to upper-arm CM) must be >= 0"},
-    {"l2 (joint 2 to forearm CM) is not finite", "l2 (joint 2 to forearm CM) must be >= 0"},
-    {"r0 (spacecraft CM to joint 1) is not finite", "r0 (spacecraft CM to joint 1) must be >= 0"},
-    {"r1 (upper-arm CM to joint 2) is not finite", "r1 (upper-arm CM to joint 2) must be >= 0"},
-    {"r2 (forearm CM to end effector) is not finite", "r2 (forearm CM to end effector) must be >= 0"},
+// Messages per field: [field][0] not finite, [1] not positive / negative, [2] outside the supported range.
+inline const char* const kParamMessages[12][3] = {
+    {"m0 (spacecraft mass) is not finite", "m0 (spacecraft mass) must be > 0", "m0 (spacecraft mass) must be in [1e-12, 1e12] kg"},
+    {"m1 (upper-arm mass) is not finite", "m1 (upper-arm mass) must be > 0", "m1 (upper-arm mass) must be in [1e-12, 1e12] kg"},
+    {"m2 (forearm mass) is not finite", "m2 (forearm mass) must be > 0", "m2 (forearm mass) must be in [1e-12, 1e12] kg"},
+    {"I0 (spacecraft inertia) is not finite", "I0 (spacecraft inertia) must be > 0", "I0 (spacecraft inertia) must be in [1e-12, 1e12] kg m^2"},
+    {"I1 (upper-arm inertia) is not finite", "I1 (upper-arm inertia) must be > 0", "I1 (upper-arm inertia) must be in [1e-12, 1e12] kg m^2"},
+    {"I2 (forearm inertia) is not finite", "I2 (forearm inertia) must be > 0", "I2 (forearm inertia) must be in [1e-12, 1e12] kg m^2"},
+    {"l0 (spacecraft length l0) is not finite", "l0 (spacecraft length l0) must be >= 0", "l0 (spacecraft length l0) must be <= 1e6 m"},
+    {"l1 (joint 1 to upper-arm CM) is not finite", "l1 (joint 1 to upper-arm CM) must be >= 0", "l1 (joint 1 to upper-arm CM) must be <= 1e6 m"},
+    {"l2 (joint 2 to forearm CM) is not finite", "l2 (joint 2 to forearm CM) must be >= 0", "l2 (joint 2 to forearm CM) must be <= 1e6 m"},
+    {"r0 (spacecraft CM to joint 1) is not finite", "r0 (spacecraft CM to joint 1) must be >= 0", "r0 (spacecraft CM to joint 1) must be <= 1e6 m"},
+    {"r1 (upper-arm CM to joint 2) is not finite", "r1 (upper-arm CM to joint 2) must be >= 0", "r1 (upper-arm CM to joint 2) must be <= 1e6 m"},
+    {"r2 (forearm CM to end effector) is not finite", "r2 (forearm CM to end effector) must be >= 0", "r2 (forearm CM to end effector) must be <= 1e6 m"},
 };
 }  // namespace detail
 
@@ -79,6 +81,8 @@ Status SystemParams<Scalar>::validate() const {
         return Status::error(ErrorCode::InertiaNotPositive, detail::kParamMessages[field][1]);
       if (g >= 2 && x < Scalar(0))
         return Status::error(ErrorCode::LengthNegative, detail::kParamMessages[field][1]);
+      const bool in_range = g < 2 ? (x >= Scalar(1e-12) && x <= Scalar(1e12)) : (x <= Scalar(1e6));
+      if (!in_range) return Status::error(ErrorCode::ParamOutOfRange, detail::kParamMessages[field][2]);
     }
   }
   return Status::success();

@@ -16,6 +16,11 @@ namespace ffplan {
 constexpr int kMaxShape = 8;
 /// Coefficient capacity of the plan's polynomials.
 constexpr int kPolyCap = 4 + kMaxShape;
+/// Supported maneuver durations, s (below 1 us the rates and torques lose physical meaning).
+constexpr double kMinDuration = 1e-6;
+constexpr double kMaxDuration = 1e9;
+/// Smallest travel of w = theta_1 the planner accepts, rad.
+constexpr double kMinJointTravel = 1e-9;
 
 template <class Scalar>
 using PlanPoly = Polynomial<Scalar, kPolyCap>;
@@ -113,15 +118,22 @@ Result<Plan<Scalar>> plan_with_shape(const SystemParams<Scalar>& params, const V
   if (!a) return {{}, a.status};
   if (!isfinite(T) || !(T > Scalar(0)))
     return make_error<P>(ErrorCode::DurationInvalid, "duration T must be finite and > 0 s");
+  if (!(T >= Scalar(kMinDuration) && T <= Scalar(kMaxDuration)))
+    return make_error<P>(ErrorCode::DurationInvalid, "duration T must be in [1e-6, 1e9] s");
   if (!detail::finite3(theta_in)) return make_error<P>(ErrorCode::AngleNotFinite, "theta_in must be finite");
   if (!detail::finite3(theta_fin)) return make_error<P>(ErrorCode::AngleNotFinite, "theta_fin must be finite");
+  if (!detail::angles_in_range(theta_in))
+    return make_error<P>(ErrorCode::AngleOutOfRange, "theta_in must be within +-1e4 rad");
+  if (!detail::angles_in_range(theta_fin))
+    return make_error<P>(ErrorCode::AngleOutOfRange, "theta_fin must be within +-1e4 rad");
   if (n_e < 1 || n_e > kMaxShape)
     return make_error<P>(ErrorCode::ShapeNotFinite, "the number of free shape coefficients must be 1..8");
   for (int i = 0; i < n_e; ++i)
     if (!isfinite(e[i])) return make_error<P>(ErrorCode::ShapeNotFinite, "b4 (free shape coefficient) must be finite");
-  if (theta_in(1) == theta_fin(1))
+  if (!(fabs(theta_fin(1) - theta_in(1)) >= Scalar(kMinJointTravel)))
     return make_error<P>(ErrorCode::JointDoesNotMove,
-                         "theta1_in equals theta1_fin: w = theta1 must move for the polynomial planner (Eq. 17a)");
+                         "theta1_fin - theta1_in is below 1e-9 rad: w = theta1 must move for the polynomial planner "
+                         "(Eq. 17a)");
   P pl;
   pl.params = params;
   pl.alpha = a.value;

@@ -95,6 +95,13 @@ int real_roots_in(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scalar (
   if (deg <= 0) return 0;
   Polynomial<Scalar, Cap> q = p;
   q.n = deg + 1;
+  {  // scale to max |c_i| = 1: same roots, and no overflow in b^2 - 4ac or Horner for huge coefficients
+    using std::fabs;
+    Scalar big = 0;
+    for (int i = 0; i <= deg; ++i) big = fabs(q.c[i]) > big ? fabs(q.c[i]) : big;
+    if (!(big < std::numeric_limits<Scalar>::infinity())) return 0;  // non-finite coefficients: no roots
+    for (int i = 0; i <= deg; ++i) q.c[i] /= big;
+  }
   if (deg == 1) {
     const Scalar x = -q.c[0] / q.c[1];
     if (x > a && x < b) roots[0] = x;
@@ -147,16 +154,23 @@ struct Range {
 // Exact range on [a, b]: end points and the real roots of p' (the paper's extremes of h, Eq. 32).
 template <class Scalar, int Cap>
 Range<Scalar> range_on(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b) {
+  using std::isfinite;
   Range<Scalar> r{p(a), p(a), a, a};
+  bool finite = isfinite(r.min);
   auto take = [&](Scalar x) {
     const Scalar y = p(x);
+    finite = finite && isfinite(y);
     if (y < r.min) { r.min = y; r.arg_min = x; }
     if (y > r.max) { r.max = y; r.arg_max = x; }
   };
   take(b);
+  for (int i = 0; i < p.n; ++i) finite = finite && isfinite(p.c[i]);
   Scalar crit[Cap];
-  const int nc = real_roots_in(p.derivative(), a, b, crit);
+  const int nc = finite ? real_roots_in(p.derivative(), a, b, crit) : 0;
   for (int i = 0; i < nc; ++i) take(crit[i]);
+  if (!finite) {  // overflowing coefficients: no range to report, and no comparison may pass
+    r.min = r.max = std::numeric_limits<Scalar>::quiet_NaN();
+  }
   return r;
 }
 

@@ -32,6 +32,13 @@ enum class ErrorCode : int {
   // verification (ffplan::verify)
   ToleranceInvalid,    ///< rtol or atol not positive and finite
   SolverFailure,       ///< SUNDIALS CVODE reported an error
+  // general-mount transform (ffplan/general_transform.hpp); appended to keep the numbering stable
+  ChartBoundary,       ///< |Z| ~ 0 (virtual-manipulator tip at the origin): w = arg Z is undefined there
+  SingularJacobian,    ///< d(u, v, w)/dtheta is singular (a fold of the transform): rates / Newton undefined
+  NoConvergence,       ///< the Newton inverse did not converge from the given start
+  // input ranges (appended)
+  ParamOutOfRange,     ///< a mass or inertia outside [1e-12, 1e12] or a length above 1e6 m
+  AngleOutOfRange,     ///< an angle beyond +-1e4 rad (about 1600 turns)
 };
 
 /// Outcome of a fallible call: a code and a static, human-readable message (never null).
@@ -92,6 +99,11 @@ constexpr const char* to_string(ErrorCode c) {
     case ErrorCode::BoundsInvalid: return "BoundsInvalid";
     case ErrorCode::ToleranceInvalid: return "ToleranceInvalid";
     case ErrorCode::SolverFailure: return "SolverFailure";
+    case ErrorCode::ChartBoundary: return "ChartBoundary";
+    case ErrorCode::SingularJacobian: return "SingularJacobian";
+    case ErrorCode::NoConvergence: return "NoConvergence";
+    case ErrorCode::ParamOutOfRange: return "ParamOutOfRange";
+    case ErrorCode::AngleOutOfRange: return "AngleOutOfRange";
   }
   return "Unknown";
 }

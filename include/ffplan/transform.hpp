@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include "ffplan/dynamics.hpp"
 #include "ffplan/status.hpp"
@@ -37,6 +38,23 @@ Result<CmCoefficients<Scalar>> cm_coefficients(const SystemParams<Scalar>& p) {
         "alpha3 (Eq. 22d) is zero: with l2 = 0 or m1 r1 + m0 (l1 + r1) = 0 the CM transform cannot be inverted");
   return make_result(a);
 }
+
+/// Largest angle magnitude accepted anywhere (about 1600 turns): beyond it trigonometry loses all
+/// precision and turn counts overflow.
+constexpr double kMaxAngle = 1e4;
+
+namespace detail {
+template <class Scalar>
+bool all_finite(const Vector3<Scalar>& x) {
+  using std::isfinite;
+  return isfinite(x(0)) && isfinite(x(1)) && isfinite(x(2));
+}
+template <class Scalar>
+bool angles_in_range(const Vector3<Scalar>& x) {
+  using std::fabs;
+  return fabs(x(0)) <= Scalar(kMaxAngle) && fabs(x(1)) <= Scalar(kMaxAngle) && fabs(x(2)) <= Scalar(kMaxAngle);
+}
+}  // namespace detail
 
 /// Which of the two inverse solutions theta_2 - theta_1 = sign * arccos(h) + 2 pi turns a pose is on.
 /// sign = +1 is the branch printed in Eq. 26c (theta_2 - theta_1 in (0, pi)); sign = -1 the mirror pose.
@@ -82,13 +100,20 @@ template <class Scalar>
 Result<Vector3<Scalar>> cm_inverse(const CmCoefficients<Scalar>& a, Scalar u, Scalar v, Scalar w,
                                    Branch branch = Branch{}) {
   using std::acos;
+  using std::fabs;
   using std::isfinite;
   using std::sqrt;
   if (!isfinite(u) || !isfinite(v) || !isfinite(w))
     return make_error<Vector3<Scalar>>(ErrorCode::AngleNotFinite, "u, v and w must be finite");
   if (branch.sign != 1 && branch.sign != -1)
     return make_error<Vector3<Scalar>>(ErrorCode::BranchInvalid, "branch must be +1 or -1");
-  const Scalar h = cm_h(a, v);
+  if (fabs(w) > Scalar(kMaxAngle) || branch.turns > 1000 || branch.turns < -1000)
+    return make_error<Vector3<Scalar>>(ErrorCode::AngleOutOfRange, "w must be within +-1e4 rad and turns within +-1000");
+  Scalar h = cm_h(a, v);
+  // cm_forward of a stretched or folded arm (|cos| = 1) can land a few ulps outside [-1, 1]: snap.
+  const Scalar snap = Scalar(8) * std::numeric_limits<Scalar>::epsilon();
+  if (h > Scalar(1) && h <= Scalar(1) + snap) h = Scalar(1);
+  if (h < Scalar(-1) && h >= Scalar(-1) - snap) h = Scalar(-1);
   if (!(h >= Scalar(-1) && h <= Scalar(1)))
     return make_error<Vector3<Scalar>>(ErrorCode::InverseOutOfDomain,
                                        "(v - alpha1) / (2 alpha3) is outside [-1, 1] (Eq. 27): no configuration has this v");
@@ -100,13 +125,7 @@ Result<Vector3<Scalar>> cm_inverse(const CmCoefficients<Scalar>& a, Scalar u, Sc
   return make_result(Vector3<Scalar>(theta0, w, theta2));                           // Eq. 26b
 }
 
-namespace detail {
-template <class Scalar>
-bool all_finite(const Vector3<Scalar>& x) {
-  using std::isfinite;
-  return isfinite(x(0)) && isfinite(x(1)) && isfinite(x(2));
-}
-}  // namespace detail
+
 
 /// Checked forward transform from parameters (Eq. 25).
 template <class Scalar>
@@ -115,6 +134,8 @@ Result<Vector3<Scalar>> transform_forward(const SystemParams<Scalar>& p, const V
   if (!a) return {{}, a.status};
   if (!detail::all_finite(theta))
     return make_error<Vector3<Scalar>>(ErrorCode::AngleNotFinite, "theta must be finite");
+  if (!detail::angles_in_range(theta))
+    return make_error<Vector3<Scalar>>(ErrorCode::AngleOutOfRange, "theta must be within +-1e4 rad");
   return make_result(cm_forward(a.value, theta));
 }
 

@@ -1,0 +1,157 @@
+// libFuzzer entry point for the ffplan core: the input bytes become parameters, angles, durations,
+// shape coefficients and times (any double, including NaN, inf, huge and tiny values). Every call
+// must return: an error with a non-empty message, or a result whose every number is finite.
+// Anything else (a crash, a sanitizer report, a NaN in an ok result) aborts the run.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include <ffplan/ffplan.hpp>
+
+namespace {
+
+// Each value: a selector byte, then either a special value, a raw double, or an ordinary number
+// (int16 / 1000: within +-33, the range of real maneuvers), so that the fuzzer reaches deep paths.
+struct Reader {
+  const uint8_t* d;
+  size_t n;
+  size_t pos = 0;
+  uint8_t byte() { return pos < n ? d[pos++] : 0; }
+  double next() {
+    const uint8_t sel = byte();
+    switch (sel % 16) {
+      case 0: return std::nan("");
+      case 1: return HUGE_VAL;
+      case 2: return -HUGE_VAL;
+      case 3: return 1e300;
+      case 4: return 1e-300;
+      case 5: return 0.0;
+      case 6: {
+        double x = 0;
+        if (pos + sizeof(double) <= n) {
+          std::memcpy(&x, d + pos, sizeof(double));
+          pos += sizeof(double);
+        }
+        return x;
+      }
+      default: {
+        const int16_t v = int16_t(uint16_t(byte()) | (uint16_t(byte()) << 8));
+        return double(v) / 1000.0;
+      }
+    }
+  }
+};
+
+void require(bool ok) {
+  if (!ok) __builtin_trap();
+}
+
+template <class T>
+void require_error_has_message(const ffplan::Result<T>& r) {
+  if (!r) require(r.message() != nullptr && r.message()[0] != '\0' && r.code() != ffplan::ErrorCode::Ok);
+}
+
+bool all_finite_(double x) { return std::isfinite(x); }
+template <class M>
+bool all_finite_(const M& m) {
+  return m.allFinite();
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace ffplan;
+  Reader in{data, size};
+  // Mostly near the paper's example, sometimes anything: the first byte picks the mode.
+  const bool raw = size > 0 && (data[0] & 1);
+  SystemParams<double> p = SystemParams<double>::paper_example();
+  if (raw) {
+    for (int i = 0; i < 3; ++i) p.m(i) = in.next();
+    for (int i = 0; i < 3; ++i) p.I(i) = in.next();
+    for (int i = 0; i < 3; ++i) p.l(i) = in.next();
+    for (int i = 0; i < 3; ++i) p.r(i) = in.next();
+    p.r(0) = (data[0] & 2) ? p.r(0) : 0.0;  // the CM mount most of the time, so planning is reached
+  }
+  Vector3<double> a, b;
+  for (int i = 0; i < 3; ++i) a(i) = in.next();
+  for (int i = 0; i < 3; ++i) b(i) = in.next();
+  const double T = in.next(), b4 = in.next(), t = in.next();
+
+  const Status ps = p.validate();
+  if (!ps) require(ps.message && ps.message[0]);
+
+  const auto r = plan(p, a, b, T, b4);
+  require_error_has_message(r);
+  if (r) {
+    require(all_finite_(r.value.h_range.min) && all_finite_(r.value.h_range.max));
+    require(r.value.h_range.min > -1 && r.value.h_range.max < 1);
+    for (double tt : {t, 0.0, r.value.T / 3, r.value.T}) {
+      const auto s = evaluate(r.value, tt);
+      require_error_has_message(s);
+      if (s) {
+        require(all_finite_(s.value.theta) && all_finite_(s.value.theta_dot) && all_finite_(s.value.theta_ddot));
+        require(all_finite_(s.value.q_dot) && all_finite_(s.value.tau) && all_finite_(s.value.h));
+      }
+    }
+  }
+  const auto fw = transform_forward(p, a);
+  require_error_has_message(fw);
+  if (fw) {
+    require(all_finite_(fw.value));
+    const auto inv = transform_inverse(p, fw.value(0), fw.value(1), fw.value(2), branch_of(a));
+    require_error_has_message(inv);
+    if (inv) require(all_finite_(inv.value));
+  }
+  const auto inv2 = transform_inverse(p, T, b4, t, Branch{});
+  require_error_has_message(inv2);
+  if (inv2) require(all_finite_(inv2.value));
+
+  const auto bi = b4_interval(p, a, b, B4Bounds<double>{-std::fabs(t) - 1, std::fabs(t) + 1});
+  require_error_has_message(bi);
+  if (bi && !bi.value.empty) require(all_finite_(bi.value.lo) && all_finite_(bi.value.hi) && bi.value.lo < bi.value.hi);
+  if (size % 4 == 0) {  // the slower exact interval on a quarter of the inputs
+    const auto ra = reachable_attitudes(p, a, b(1), b(2));
+    require_error_has_message(ra);
+    if (ra && !ra.value.empty) require(all_finite_(ra.value.lo) && all_finite_(ra.value.hi) && ra.value.lo < ra.value.hi);
+  }
+  const InertiaConstants<double> k = inertia_constants(p);
+  if (ps) {
+    const Vector2<double> q(a(0), a(1)), qd(a(2), b(0)), qdd(b(1), b(2));
+    if (all_finite_(q) && all_finite_(qd) && all_finite_(qdd) && q.cwiseAbs().maxCoeff() < 1e6 && qd.cwiseAbs().maxCoeff() < 1e6 &&
+        qdd.cwiseAbs().maxCoeff() < 1e6 && p.m.maxCoeff() < 1e6 && p.I.maxCoeff() < 1e6 && p.l.maxCoeff() < 1e6 &&
+        p.r.maxCoeff() < 1e6 && p.m.minCoeff() > 1e-6 && p.I.minCoeff() > 1e-6) {
+      require(all_finite_(joint_torques(k, q, qd, qdd)));
+    }
+  }
+  return 0;
+}
+
+#ifdef FFPLAN_FUZZ_STANDALONE
+// Without libFuzzer (g++): replay the files given on the command line, or a deterministic stream.
+#include <cstdio>
+#include <random>
+#include <vector>
+int main(int argc, char** argv) {
+  if (argc > 1) {
+    for (int i = 1; i < argc; ++i) {
+      std::FILE* f = std::fopen(argv[i], "rb");
+      if (!f) continue;
+      std::vector<uint8_t> buf(1 << 16);
+      const size_t n = std::fread(buf.data(), 1, buf.size(), f);
+      std::fclose(f);
+      LLVMFuzzerTestOneInput(buf.data(), n);
+    }
+    return 0;
+  }
+  std::mt19937_64 rng(12345);
+  std::vector<uint8_t> buf(200);
+  for (int it = 0; it < 20000; ++it) {
+    const size_t n = rng() % buf.size();
+    for (size_t j = 0; j < n; ++j) buf[j] = uint8_t(rng());
+    LLVMFuzzerTestOneInput(buf.data(), n);
+  }
+  std::puts("fuzz_core standalone: 20000 random inputs, no failure");
+  return 0;
+}
+#endif
