@@ -1,0 +1,417 @@
+// ffplan: a (u, v, w) transform for an arm mounted anywhere on the spacecraft (r_0 >= 0), which maps
+// the momentum constraint (Eq. 5) to du + v dw = 0 (Eq. 7). It REPLACES the printed Eqs. 19b/19c
+// (which fail Eq. 8, see docs/general_mount.md); derivation and checks: docs/general_mount.md and
+// docs/derivations/general_mount_check.py.
+//
+// Derivation in one line: the couplings of Eq. 6 factor, K01 = g0 g1, K02 = g0 g2, K12 = g1 g2. With the
+// "virtual manipulator" Z = sum_j g_j exp(i theta_j) = X + i Y one has Im(conj(Z) dZ) = |Z|^2 d(arg Z) =
+// sum_k (g_k^2 + sum_{j != k} K_jk c_jk) dtheta_k, hence (Eq. 6)
+//     omega = P dtheta0 + Q dtheta1 + R dtheta2 = d(sum_k e_k theta_k) + |Z|^2 d(arg Z),  e_k = d_kk - g_k^2,
+// so u = sum_k e_k theta_k, v = |Z|^2, w = arg Z satisfies Eq. 8 exactly.
+#pragma once
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+#include "ffplan/dynamics.hpp"
+#include "ffplan/status.hpp"
+#include "ffplan/transform.hpp"
+
+namespace ffplan {
+
+/// Constants of the general-mount transform: the virtual-manipulator link lengths g_j (units sqrt(kg) m),
+/// the linear coefficients e_j = d_jj - g_j^2 of u (kg m^2), and the annulus rho_min <= |Z| <= rho_max.
+template <class Scalar>
+struct GeneralCoefficients {
+  Scalar g0, g1, g2;
+  Scalar e0, e1, e2;
+  Scalar rho_min, rho_max;
+
+  Scalar g(int k) const { return k == 0 ? g0 : (k == 1 ? g1 : g2); }
+  Scalar e(int k) const { return k == 0 ? e0 : (k == 1 ? e1 : e2); }
+  Scalar v_min() const { return rho_min * rho_min; }  ///< smallest reachable v = |Z|^2
+  Scalar v_max() const { return rho_max * rho_max; }  ///< largest reachable v = |Z|^2
+};
+
+// Factorisation of the Eq. 6 couplings and e_k = d_kk - g_k^2 (derived; docs/general_mount.md, Sec. 1-2).
+// Closed forms with A = l1 (m1 + m2) + r1 m2, C = m1 r1 + m0 (l1 + r1), M = m0 + m1 + m2:
+//   g0 = m0 r0 sqrt(A / (M C)), g1 = sqrt(A C / M), g2 = m2 l2 sqrt(C / (M A))
+//   e0 = I0 + m0 m1 r1 r0^2 / C, e1 = I1 - m1 l1 r1, e2 = I2 + m1 m2 l1 l2^2 / A.
+// These are polynomial in r0, so r0 = 0 needs no special case (g0 = 0, the other five do not depend on r0).
+// Fails for invalid parameters; DegenerateCoupling if l1 = r1 = 0 (K01 = K12 = 0: the split g0 g2 = K02 has
+// no unique value or limit) or if r0 = l2 = 0 (then only g1 != 0, v is constant and Eq. 5 is integrable).
+template <class Scalar>
+Result<GeneralCoefficients<Scalar>> general_coefficients(const SystemParams<Scalar>& p) {
+  using std::sqrt;
+  using Out = Result<GeneralCoefficients<Scalar>>;
+  const Status st = p.validate();
+  if (!st) return Out{{}, st};
+  const Scalar m0 = p.m(0), m1 = p.m(1), m2 = p.m(2), M = m0 + m1 + m2;
+  const Scalar l1 = p.l(1), l2 = p.l(2), r0 = p.r(0), r1 = p.r(1);
+  const Scalar A = l1 * (m1 + m2) + r1 * m2;
+  const Scalar C = m1 * r1 + m0 * (l1 + r1);
+  if (!(A > Scalar(0)) || !(C > Scalar(0)))
+    return make_error<GeneralCoefficients<Scalar>>(
+        ErrorCode::DegenerateCoupling,
+        "l1 = r1 = 0 (upper arm of zero length): K01 = K12 = 0 and the virtual-manipulator lengths g0, g2 are not determined");
+  if (r0 == Scalar(0) && l2 == Scalar(0))
+    return make_error<GeneralCoefficients<Scalar>>(
+        ErrorCode::DegenerateCoupling,
+        "r0 = l2 = 0: K01 = K02 = K12 = 0, so v = |Z|^2 is constant and the constraint is integrable (no (u, v, w) chart)");
+  GeneralCoefficients<Scalar> c;
+  c.g0 = m0 * r0 * sqrt(A / (M * C));
+  c.g1 = sqrt(A * C / M);
+  c.g2 = m2 * l2 * sqrt(C / (M * A));
+  c.e0 = p.I(0) + m0 * m1 * r1 * r0 * r0 / C;
+  c.e1 = p.I(1) - m1 * l1 * r1;
+  c.e2 = p.I(2) + m1 * m2 * l1 * l2 * l2 / A;
+  c.rho_max = c.g0 + c.g1 + c.g2;
+  Scalar gmax = c.g0 > c.g1 ? c.g0 : c.g1;
+  if (c.g2 > gmax) gmax = c.g2;
+  const Scalar rmin = Scalar(2) * gmax - c.rho_max;
+  c.rho_min = rmin > Scalar(0) ? rmin : Scalar(0);
+  return make_result(c);
+}
+
+/// The virtual-manipulator tip Z = sum_j g_j exp(i theta_j) as (X, Y) = (Re Z, Im Z) (derived).
+template <class Scalar>
+Vector2<Scalar> general_z(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
+  using std::cos;
+  using std::sin;
+  return Vector2<Scalar>(c.g0 * cos(theta(0)) + c.g1 * cos(theta(1)) + c.g2 * cos(theta(2)),
+                         c.g0 * sin(theta(0)) + c.g1 * sin(theta(1)) + c.g2 * sin(theta(2)));
+}
+
+namespace detail {
+// The representative of w + 2 pi n closest to w_ref.
+template <class Scalar>
+Scalar unwrap_near(Scalar w, Scalar w_ref) {
+  using std::floor;
+  const Scalar two_pi = Scalar(2) * pi<Scalar>();
+  return w + two_pi * floor((w_ref - w) / two_pi + Scalar(0.5));
+}
+}  // namespace detail
+
+// Eq. 8 (derived): u = e0 theta0 + e1 theta1 + e2 theta2, v = |Z|^2, w = arg Z in (-pi, pi].
+// Unchecked: at Z = 0 (possible only when rho_min = 0) w is atan2(0, 0) = 0 and meaningless.
+template <class Scalar>
+Vector3<Scalar> general_forward(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
+  using std::atan2;
+  const Vector2<Scalar> z = general_z(c, theta);
+  return Vector3<Scalar>(c.e0 * theta(0) + c.e1 * theta(1) + c.e2 * theta(2),  // u (derived)
+                         z(0) * z(0) + z(1) * z(1),                            // v = |Z|^2 (derived)
+                         atan2(z(1), z(0)));                                   // w = arg Z (derived)
+}
+
+// Eq. 8 (derived), with w = arg Z taken as the branch closest to w_ref (arg is multivalued: passing the
+// previous sample's w keeps w continuous along a path).
+template <class Scalar>
+Vector3<Scalar> general_forward(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta, Scalar w_ref) {
+  Vector3<Scalar> x = general_forward(c, theta);
+  x(2) = detail::unwrap_near(x(2), w_ref);
+  return x;
+}
+
+/// Relative size of |Z| below which w = arg Z is treated as undefined (ChartBoundary).
+template <class Scalar>
+Scalar chart_boundary_tolerance() {
+  using std::sqrt;
+  return sqrt(std::numeric_limits<Scalar>::epsilon());
+}
+
+namespace detail {
+template <class Scalar>
+Result<Vector3<Scalar>> forward_checked(const SystemParams<Scalar>& p, const Vector3<Scalar>& theta,
+                                        const Scalar* w_ref) {
+  using std::isfinite;
+  using std::sqrt;
+  const auto c = general_coefficients(p);
+  if (!c) return {{}, c.status};
+  if (!all_finite(theta)) return make_error<Vector3<Scalar>>(ErrorCode::AngleNotFinite, "theta must be finite");
+  if (w_ref && !isfinite(*w_ref))
+    return make_error<Vector3<Scalar>>(ErrorCode::AngleNotFinite, "w_ref must be finite");
+  Vector3<Scalar> x = general_forward(c.value, theta);
+  if (!(sqrt(x(1)) > chart_boundary_tolerance<Scalar>() * c.value.rho_max))
+    return make_error<Vector3<Scalar>>(ErrorCode::ChartBoundary,
+                                       "|Z| is ~0 at this configuration: w = arg Z is undefined (chart boundary)");
+  if (w_ref) x(2) = unwrap_near(x(2), *w_ref);
+  return make_result(x);
+}
+}  // namespace detail
+
+/// Checked forward transform (Eq. 8, derived) from parameters; w in (-pi, pi]. ChartBoundary when |Z| ~ 0.
+template <class Scalar>
+Result<Vector3<Scalar>> transform_forward_general(const SystemParams<Scalar>& p, const Vector3<Scalar>& theta) {
+  return detail::forward_checked<Scalar>(p, theta, nullptr);
+}
+
+/// Checked forward transform (Eq. 8, derived) with w the branch of arg Z closest to w_ref.
+template <class Scalar>
+Result<Vector3<Scalar>> transform_forward_general(const SystemParams<Scalar>& p, const Vector3<Scalar>& theta,
+                                                  Scalar w_ref) {
+  return detail::forward_checked<Scalar>(p, theta, &w_ref);
+}
+
+// Jacobian of (u, X, Y) = (sum e_k theta_k, Re Z, Im Z) (derived): rows e_k, -g_k sin theta_k, g_k cos theta_k.
+// Defined everywhere; det = e0 K12 sin(th2 - th1) + e1 K02 sin(th0 - th2) + e2 K01 sin(th1 - th0).
+template <class Scalar>
+Matrix3<Scalar> general_cartesian_jacobian(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
+  using std::cos;
+  using std::sin;
+  Matrix3<Scalar> J;
+  for (int k = 0; k < 3; ++k) {
+    J(0, k) = c.e(k);
+    J(1, k) = -c.g(k) * sin(theta(k));
+    J(2, k) = c.g(k) * cos(theta(k));
+  }
+  return J;
+}
+
+// Jacobian d(u, v, w)/dtheta (derived, docs/general_mount.md Sec. 3):
+//   du/dth_k = e_k,  dv/dth_k = 2 g_k (Y cos th_k - X sin th_k),  dw/dth_k = g_k (X cos th_k + Y sin th_k) / |Z|^2.
+// det = -(P P' + Q Q' + R R') (Eqs. 9, 12) = 2 det(general_cartesian_jacobian). ChartBoundary when |Z| ~ 0.
+template <class Scalar>
+Result<Matrix3<Scalar>> general_jacobian(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const Vector2<Scalar> z = general_z(c, theta);
+  const Scalar v = z.squaredNorm();
+  if (!(sqrt(v) > chart_boundary_tolerance<Scalar>() * c.rho_max))
+    return make_error<Matrix3<Scalar>>(ErrorCode::ChartBoundary,
+                                       "|Z| is ~0: dw/dtheta is undefined there (chart boundary)");
+  Matrix3<Scalar> J;
+  for (int k = 0; k < 3; ++k) {
+    const Scalar ck = cos(theta(k)), sk = sin(theta(k));
+    J(0, k) = c.e(k);
+    J(1, k) = Scalar(2) * c.g(k) * (z(1) * ck - z(0) * sk);
+    J(2, k) = c.g(k) * (z(0) * ck + z(1) * sk) / v;
+  }
+  return make_result(J);
+}
+
+namespace detail {
+// Inverse condition number sigma_min / sigma_max of a 3x3 matrix (0 when singular): a scale-free distance-to-fold
+// measure when J is first scaled row-wise to dimensionless units.
+template <class Scalar>
+Scalar inverse_condition(const Matrix3<Scalar>& J) {
+  const Eigen::JacobiSVD<Matrix3<Scalar>> svd(J);
+  const Vector3<Scalar> s = svd.singularValues();
+  return s(0) > Scalar(0) ? s(2) / s(0) : Scalar(0);
+}
+
+// d(u, X, Y)/dtheta scaled to dimensionless rows (u by sum |e_k|, X and Y by rho_max).
+template <class Scalar>
+Matrix3<Scalar> scaled_cartesian_jacobian(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
+  using std::fabs;
+  Matrix3<Scalar> J = general_cartesian_jacobian(c, theta);
+  J.row(0) /= (fabs(c.e0) + fabs(c.e1) + fabs(c.e2));
+  J.row(1) /= c.rho_max;
+  J.row(2) /= c.rho_max;
+  return J;
+}
+}  // namespace detail
+
+/// Distance of a configuration from the folds of the transform: sigma_min / sigma_max of the row-scaled
+/// d(u, X, Y)/dtheta, in [0, 1]; 0 exactly on a fold (det d(u,v,w)/dtheta = 0, Eq. 12's PP' + QQ' + RR' = 0).
+template <class Scalar>
+Scalar general_fold_distance(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
+  return detail::inverse_condition(detail::scaled_cartesian_jacobian(c, theta));
+}
+
+/// Singularity threshold on general_fold_distance used by the rate and inverse solvers.
+template <class Scalar>
+Scalar general_singular_tolerance() {
+  return Scalar(1e3) * std::numeric_limits<Scalar>::epsilon();
+}
+
+// Joint rates from transform rates (derived): theta_dot = J^{-1} (u_dot, v_dot, w_dot), J = d(u, v, w)/dtheta.
+// ChartBoundary at |Z| ~ 0, SingularJacobian on a fold (det J ~ 0), AngleNotFinite for non-finite input.
+template <class Scalar>
+Result<Vector3<Scalar>> general_rates(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta,
+                                      const Vector3<Scalar>& uvw_dot) {
+  if (!detail::all_finite(theta) || !detail::all_finite(uvw_dot))
+    return make_error<Vector3<Scalar>>(ErrorCode::AngleNotFinite, "theta and (u_dot, v_dot, w_dot) must be finite");
+  const auto J = general_jacobian(c, theta);
+  if (!J) return {{}, J.status};
+  if (!(general_fold_distance(c, theta) > general_singular_tolerance<Scalar>()))
+    return make_error<Vector3<Scalar>>(ErrorCode::SingularJacobian,
+                                       "d(u, v, w)/dtheta is singular here (a fold of the transform): rates undefined");
+  return make_result(Vector3<Scalar>(J.value.partialPivLu().solve(uvw_dot)));
+}
+
+/// Options of the Newton inverse.
+template <class Scalar>
+struct GeneralInverseOptions {
+  int max_iterations = 60;
+  Scalar tolerance = Scalar(1e-13);  ///< on the scaled residual (u / sum|e_k|, Z / rho_max), infinity norm
+  Scalar max_step = Scalar(0.5);     ///< rad; larger Newton steps are shortened (stay on the warm start's sheet)
+  Scalar domain_slack = Scalar(1e-12);  ///< relative slack on v in [rho_min^2, rho_max^2]
+};
+
+namespace detail {
+template <class Scalar>
+Vector3<Scalar> inverse_residual(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta, Scalar u,
+                                 const Vector2<Scalar>& z_target, Scalar su, Scalar sz) {
+  const Vector2<Scalar> z = general_z(c, theta);
+  return Vector3<Scalar>((c.e0 * theta(0) + c.e1 * theta(1) + c.e2 * theta(2) - u) / su, (z(0) - z_target(0)) / sz,
+                         (z(1) - z_target(1)) / sz);
+}
+}  // namespace detail
+
+// Inverse of the derived transform (docs/general_mount.md Sec. 4): solve Z(theta) = sqrt(v) e^{i w},
+// sum_k e_k theta_k = u by damped Newton (backtracking on the residual norm, step length capped), written in the
+// Cartesian form (u, Re Z, Im Z) so that it stays smooth at Z = 0. Warm start from theta_guess (the previous sample of
+// a path): the solution found is the one on the guess's sheet. Errors: AngleNotFinite, InverseOutOfDomain
+// (v outside [rho_min^2, rho_max^2]), SingularJacobian (Newton met a fold), NoConvergence. Never returns NaN.
+template <class Scalar>
+Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Scalar u, Scalar v, Scalar w,
+                                        const Vector3<Scalar>& theta_guess,
+                                        const GeneralInverseOptions<Scalar>& opt = GeneralInverseOptions<Scalar>{}) {
+  using std::cos;
+  using std::fabs;
+  using std::isfinite;
+  using std::sin;
+  using std::sqrt;
+  using V3 = Vector3<Scalar>;
+  if (!isfinite(u) || !isfinite(v) || !isfinite(w))
+    return make_error<V3>(ErrorCode::AngleNotFinite, "u, v and w must be finite");
+  if (!detail::all_finite(theta_guess))
+    return make_error<V3>(ErrorCode::AngleNotFinite, "theta_guess must be finite");
+  const Scalar vmax = c.v_max(), slack = opt.domain_slack * vmax;
+  if (v < c.v_min() - slack || v > vmax + slack)
+    return make_error<V3>(ErrorCode::InverseOutOfDomain,
+                          "v is outside [rho_min^2, rho_max^2]: no configuration has |Z|^2 = v");
+  const Scalar vc = v < Scalar(0) ? Scalar(0) : v;
+  const Scalar rho = sqrt(vc);
+  const Vector2<Scalar> zt(rho * cos(w), rho * sin(w));
+  const Scalar su = fabs(c.e0) + fabs(c.e1) + fabs(c.e2);
+  const Scalar sz = c.rho_max;
+  V3 th = theta_guess;
+  V3 r = detail::inverse_residual(c, th, u, zt, su, sz);
+  Scalar f = r.squaredNorm();
+  for (int it = 0; it < opt.max_iterations; ++it) {
+    if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return make_result(th);
+    Matrix3<Scalar> J = general_cartesian_jacobian(c, th);
+    J.row(0) /= su;
+    J.row(1) /= sz;
+    J.row(2) /= sz;
+    if (!(detail::inverse_condition(J) > general_singular_tolerance<Scalar>()))
+      return make_error<V3>(ErrorCode::SingularJacobian,
+                            "Newton inverse met a singular Jacobian (a fold of the transform): no local solution branch");
+    V3 step = J.partialPivLu().solve(-r);
+    const Scalar sn = step.cwiseAbs().maxCoeff();
+    if (!isfinite(sn)) return make_error<V3>(ErrorCode::SingularJacobian, "Newton step is not finite");
+    if (sn > opt.max_step) step *= opt.max_step / sn;
+    // Backtracking: accept the first step length that decreases |r|^2 (Armijo with a small constant).
+    Scalar lambda = Scalar(1);
+    bool accepted = false;
+    for (int ls = 0; ls < 40; ++ls) {
+      const V3 trial = th + lambda * step;
+      const V3 rt = detail::inverse_residual(c, trial, u, zt, su, sz);
+      const Scalar ft = rt.squaredNorm();
+      if (ft <= (Scalar(1) - Scalar(1e-4) * lambda) * f || ft == Scalar(0)) {
+        th = trial;
+        r = rt;
+        f = ft;
+        accepted = true;
+        break;
+      }
+      lambda /= Scalar(2);
+    }
+    if (!accepted) {
+      if (r.cwiseAbs().maxCoeff() <= Scalar(100) * opt.tolerance) return make_result(th);  // at round-off level
+      return make_error<V3>(ErrorCode::NoConvergence,
+                            "Newton inverse stalled (no descent step): (u, v, w) is not reached from this start");
+    }
+  }
+  if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return make_result(th);
+  return make_error<V3>(ErrorCode::NoConvergence, "Newton inverse did not converge within max_iterations");
+}
+
+/// Outcome of tracking a path.
+template <class Scalar>
+struct TrackInfo {
+  int solved = 0;        ///< number of samples solved (== n on success; index of the failing sample otherwise)
+  Scalar max_jump = 0;   ///< largest |theta_k - theta_{k-1}|_inf between consecutive samples, rad
+  Scalar min_fold_distance = 1;  ///< smallest general_fold_distance met along the path
+};
+
+// Inverse along a path by continuation (derived, docs/general_mount.md Sec. 4): sample k is solved by
+// general_inverse warm-started from sample k-1 (sample 0 from theta_start); a sample whose Newton fails is retried
+// through up to `max_substeps` evenly spaced intermediate targets. The path is rejected with SingularJacobian if
+// det d(u, X, Y)/dtheta changes sign between samples (the continuation jumped across a fold to the other sheet).
+// A sample more than max_jump (rad, infinity norm) away from its predecessor is rejected with NoConvergence.
+// theta_out must hold n entries. On failure info.solved is the index of the failing sample.
+template <class Scalar>
+Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>* uvw, int n,
+                                             const Vector3<Scalar>& theta_start, Vector3<Scalar>* theta_out,
+                                             const GeneralInverseOptions<Scalar>& opt = GeneralInverseOptions<Scalar>{},
+                                             int max_substeps = 16, Scalar max_jump = Scalar(0.5)) {
+  using std::fabs;
+  using Out = Result<TrackInfo<Scalar>>;
+  TrackInfo<Scalar> info;
+  if (n <= 0 || !uvw || !theta_out)
+    return make_error<TrackInfo<Scalar>>(ErrorCode::BoundsInvalid, "path must have n > 0 samples and output storage");
+  Vector3<Scalar> prev = theta_start;
+  Vector3<Scalar> prev_target = uvw[0];
+  Scalar prev_det = general_cartesian_jacobian(c, theta_start).determinant();
+  for (int k = 0; k < n; ++k) {
+    Result<Vector3<Scalar>> sol;
+    for (int nsub = 1; nsub <= (max_substeps < 1 ? 1 : max_substeps); nsub *= 2) {
+      Vector3<Scalar> th = prev;
+      bool ok = true;
+      for (int s = 1; s <= nsub && ok; ++s) {
+        const Vector3<Scalar> tgt =
+            (k == 0) ? uvw[0] : Vector3<Scalar>(prev_target + (uvw[k] - prev_target) * (Scalar(s) / Scalar(nsub)));
+        sol = general_inverse(c, tgt(0), tgt(1), tgt(2), th, opt);
+        ok = sol.ok();
+        if (ok) th = sol.value;
+        if (!ok && (sol.code() == ErrorCode::InverseOutOfDomain || sol.code() == ErrorCode::AngleNotFinite)) {
+          info.solved = k;
+          return Out{info, sol.status};
+        }
+      }
+      if (ok) {
+        sol.value = th;
+        break;
+      }
+      if (k == 0) break;
+    }
+    if (!sol) {
+      info.solved = k;
+      return Out{info, sol.status};
+    }
+    const Matrix3<Scalar> Jc = general_cartesian_jacobian(c, sol.value);
+    const Scalar det = Jc.determinant();
+    if ((det > Scalar(0)) != (prev_det > Scalar(0)) && k > 0) {
+      info.solved = k;
+      return Out{info, Status::error(ErrorCode::SingularJacobian,
+                                     "the path crosses a fold of the transform (det d(u,v,w)/dtheta changed sign)")};
+    }
+    const Scalar fd = general_fold_distance(c, sol.value);
+    if (fd < info.min_fold_distance) info.min_fold_distance = fd;
+    if (k > 0) {
+      const Scalar jump = (sol.value - prev).cwiseAbs().maxCoeff();
+      if (jump > info.max_jump) info.max_jump = jump;
+      if (jump > max_jump) {
+        info.solved = k;
+        return Out{info, Status::error(ErrorCode::NoConvergence,
+                                       "continuation jumped more than max_jump between samples (the path left the sheet"
+                                       " of the previous sample, or the samples are too far apart)")};
+      }
+    }
+    theta_out[k] = sol.value;
+    prev = sol.value;
+    prev_target = uvw[k];
+    prev_det = det;
+    info.solved = k + 1;
+  }
+  return make_result(info);
+}
+
+}  // namespace ffplan
