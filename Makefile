@@ -7,10 +7,13 @@ BUILD ?= build
 JOBS ?= 2
 VENV ?= .venv
 PY := $(VENV)/bin/python
-APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ python3 python3-venv python3-dev
-PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow
+APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ python3 python3-venv python3-dev \
+  clang-14 libclang-rt-14-dev
+PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy
+# Test-only, optional: the Pinocchio cross-check is skipped where it cannot be installed.
+PIP_OPTIONAL := pin
 
-.PHONY: all deps venv configure build demo test test-cpp test-python bench install clean
+.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean
 
 all: build
 
@@ -35,9 +38,11 @@ PY_BUILD ?= $(BUILD)-python
 PY_SOURCES := pyproject.toml CMakeLists.txt $(wildcard cmake/*) $(wildcard include/ffplan/*.hpp) \
   $(shell find python -type f -not -path '*/__pycache__/*' 2>/dev/null)
 
-$(VENV)/.deps-stamp: | deps
+$(VENV)/.deps-stamp: Makefile | deps
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --disable-pip-version-check $(PIP_PACKAGES)
+	$(PY) -m pip install -q --disable-pip-version-check $(PIP_OPTIONAL) || \
+	  echo "note: $(PIP_OPTIONAL) could not be installed; the Pinocchio cross-check will be skipped"
 	touch $@
 
 $(VENV)/.ffplan-stamp: $(VENV)/.deps-stamp $(PY_SOURCES)
@@ -57,10 +62,38 @@ demo: build venv
 test-cpp: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
+# The C++ tests again under AddressSanitizer + UndefinedBehaviorSanitizer (the install test is left out).
+ASAN_BUILD ?= $(BUILD)-asan
+test-asan: deps
+	cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" -DFFPLAN_SANITIZE=ON \
+	  -DFFPLAN_BUILD_EXAMPLES=OFF
+	cmake --build $(ASAN_BUILD) -j $(JOBS)
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --output-on-failure -j $(JOBS) -E test_install_consumer
+
+# A short libFuzzer run on the core (tests/fuzz/fuzz_core.cpp), seeded with the regression corpus.
+FUZZ_SECONDS ?= 30
+FUZZ_BIN := $(BUILD)-fuzz/fuzz_core
+test-fuzz: deps
+	@mkdir -p $(BUILD)-fuzz/corpus
+	clang++-14 -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+	  -Iinclude -I/usr/include/eigen3 tests/fuzz/fuzz_core.cpp -o $(FUZZ_BIN)
+	$(FUZZ_BIN) tests/fuzz/corpus/*
+	set -o pipefail; $(FUZZ_BIN) -max_total_time=$(FUZZ_SECONDS) -max_len=256 -print_final_stats=1 $(BUILD)-fuzz/corpus tests/fuzz/corpus 2>&1 | tail -n 12
+
 test-python: venv
 	$(PY) -m pytest -q tests/python
 
-test: test-cpp test-python
+test: test-cpp test-asan test-fuzz test-python
+
+# Benchmarks (never part of make test): C++ at -O3 -DNDEBUG, then Python against NumPy / SciPy.
+BENCH_BUILD ?= $(BUILD)-bench
+bench: deps venv
+	cmake -S . -B $(BENCH_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DFFPLAN_BUILD_BENCH=ON \
+	  -DFFPLAN_BUILD_TESTS=OFF -DFFPLAN_BUILD_EXAMPLES=OFF
+	cmake --build $(BENCH_BUILD) -j $(JOBS)
+	./$(BENCH_BUILD)/bench/bench_core
+	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 
 clean:
-	rm -rf $(BUILD) $(PY_BUILD) ffplan-out
+	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out
