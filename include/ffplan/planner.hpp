@@ -21,6 +21,9 @@ constexpr double kMinDuration = 1e-6;
 constexpr double kMaxDuration = 1e9;
 /// Smallest travel of w = theta_1 the planner accepts, rad.
 constexpr double kMinJointTravel = 1e-9;
+/// Largest |h| a plan may reach (Eq. 27 with a margin of 1e-10): at |h| = 1 the joint rates of Eq. 26
+/// are 0/0, and within rounding of it they are not representable.
+constexpr double kHLimit = 1.0 - 1e-10;
 
 template <class Scalar>
 using PlanPoly = Polynomial<Scalar, kPolyCap>;
@@ -93,7 +96,9 @@ PlanPoly<Scalar> g_in_s(Scalar u_in, Scalar u_fin, Scalar v_in, Scalar v_fin, Sc
   Scalar scale = dw * dw * dw * dw;
   for (int k = 0; k < n_e; ++k) {
     for (int i = 0; i < basis.n; ++i) g.c[i] += e[k] * scale * basis.c[i];
+    if (k + 1 == n_e) break;  // the next basis term would not fit (and is not needed)
     // basis <- basis * (s - 1/2)
+    basis.c[basis.n] = Scalar(0);
     for (int i = basis.n; i >= 1; --i) basis.c[i] = basis.c[i - 1] - Scalar(0.5) * basis.c[i];
     basis.c[0] = Scalar(-0.5) * basis.c[0];
     ++basis.n;
@@ -153,10 +158,10 @@ Result<Plan<Scalar>> plan_with_shape(const SystemParams<Scalar>& params, const V
   pl.v_fin = uvw_fin(1);
   pl.w_fin = uvw_fin(2);
   const Scalar h_in = cm_h(pl.alpha, pl.v_in), h_fin = cm_h(pl.alpha, pl.v_fin);
-  if (!(fabs(h_in) < Scalar(1)) || !(fabs(h_fin) < Scalar(1)))
+  if (!(fabs(h_in) < Scalar(kHLimit)) || !(fabs(h_fin) < Scalar(kHLimit)))
     return make_error<P>(ErrorCode::SingularEndpoint,
-                         "start or goal has the arm fully stretched or folded (|h| = 1, theta2 - theta1 = k pi): "
-                         "the inverse branch is undefined there");
+                         "start or goal has the arm fully stretched or folded (|h| = 1 within 1e-10, theta2 - theta1 = "
+                         "k pi): the inverse branch is undefined there");
   pl.branch = branch_of(theta_in);
   if (branch_of(theta_fin) != pl.branch)
     return make_error<P>(ErrorCode::DifferentBranches,
@@ -177,9 +182,9 @@ Result<Plan<Scalar>> plan_with_shape(const SystemParams<Scalar>& params, const V
   r.arg_min = pl.w_in + dw * r.arg_min;
   r.arg_max = pl.w_in + dw * r.arg_max;
   pl.h_range = r;
-  if (!(r.max < Scalar(1)) || !(r.min > Scalar(-1)))
+  if (!(r.max < Scalar(kHLimit)) || !(r.min > -Scalar(kHLimit)))
     return Result<P>{pl, Status::error(ErrorCode::HOutOfRange,
-                                       "|h(w)| reaches 1 on the path (Eq. 27 violated): the goal attitude is not "
+                                       "|h(w)| reaches 1 on the path (Eq. 27 violated, or within 1e-10 of it): the goal attitude is not "
                                        "reachable with this b4; see reachable_attitudes() and b4_interval()")};
   return make_result(pl);
 }

@@ -128,8 +128,9 @@ BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar
   const PlanPoly<Scalar>& C = A.hb;
   const Scalar dw = A.w_fin - A.w_in;
   auto w_of = [&](Scalar s) { return A.w_in + dw * s; };
+  const Scalar lim = Scalar(kHLimit);
   const Scalar n_mid = N(Scalar(0.5));
-  if (!(fabs(n_mid) < Scalar(1))) {
+  if (!(fabs(n_mid) < lim)) {
     r.mid_ok = false;
     r.L = inf;
     r.U = -inf;
@@ -143,7 +144,7 @@ BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar
     const Scalar s0 = piece == 0 ? Scalar(0) : Scalar(0.5), s1 = piece == 0 ? Scalar(0.5) : Scalar(1);
     const bool c_pos = C(s0 + (s1 - s0) / Scalar(2)) > Scalar(0);
     for (int ai = 0; ai < 2; ++ai) {
-      const Scalar a = ai == 0 ? Scalar(-1) : Scalar(1);
+      const Scalar a = ai == 0 ? -lim : lim;
       // C > 0: b > f_{-1} (h = -1 limits from below), b < f_{+1}; C < 0: the roles swap.
       const bool is_lower = (a < Scalar(0)) == c_pos;
       PlanPoly<Scalar> R = poly_axpy(Scalar(-1), NdC, dNC);  // N'C - N C'
@@ -291,7 +292,7 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
   R.bound_hi = xc + half;
   // At s = 1/2 the b_4 term vanishes: |h0 + hx x| < 1 there is a condition on x alone.
   const Scalar hx_mid = A.hx(Scalar(0.5)), h0_mid = A.h0(Scalar(0.5));
-  Scalar m1 = (Scalar(-1) - h0_mid) / hx_mid, m2 = (Scalar(1) - h0_mid) / hx_mid;
+  Scalar m1 = (-Scalar(kHLimit) - h0_mid) / hx_mid, m2 = (Scalar(kHLimit) - h0_mid) / hx_mid;
   if (m1 > m2) { const Scalar t = m1; m1 = m2; m2 = t; }
   Scalar xa = R.bound_lo > m1 ? R.bound_lo : m1;
   Scalar xb = R.bound_hi < m2 ? R.bound_hi : m2;
@@ -432,23 +433,36 @@ struct SipProblem {
   bool x_free;
   Scalar x_fixed;
   bool use_t;
+  bool plain = false;      ///< with use_t: the plain band |h| <= t (phi = 1) instead of the weighted one
+  Scalar t_floor = Scalar(0.05);  ///< lower bound on t (see solve_sip)
 
   PlanPoly<Scalar> h_of(const Eigen::Matrix<Scalar, kLpDim, 1>& z) const {
     PlanPoly<Scalar> h = poly_axpy(x_free ? z(0) : x_fixed, H->base.hx, H->base.h0);
     for (int k = 0; k < H->n_shape; ++k) h = poly_axpy(z(1 + k) / scale[k], H->hc[k], h);
     return h;
   }
-  static Scalar phi(Scalar s) { return Scalar(4) * s * (Scalar(1) - s); }
-  /// Worst violation over the path of +h - lim and -h - lim, with lim = 1 or 1 - (1 - t) phi; and where.
+  Scalar phi(Scalar s) const { return plain ? Scalar(1) : Scalar(4) * s * (Scalar(1) - s); }
+  /// The limit L - (L - t) phi(s) on |h| as a polynomial in s (L = kHLimit; just L without t).
+  PlanPoly<Scalar> limit(Scalar t) const {
+    const Scalar L = Scalar(kHLimit);
+    const Scalar a = use_t ? (L - t) : Scalar(0);
+    PlanPoly<Scalar> lim;
+    if (plain) {
+      lim.n = 1;
+      lim.c[0] = L - a;
+      return lim;
+    }
+    lim.n = 3;
+    lim.c[0] = L;
+    lim.c[1] = Scalar(-4) * a;
+    lim.c[2] = Scalar(4) * a;
+    return lim;
+  }
+  /// Worst violation over the path of +h - lim and -h - lim, and where.
   Scalar violation(const Eigen::Matrix<Scalar, kLpDim, 1>& z, Scalar& s_plus, Scalar& v_plus, Scalar& s_minus,
                    Scalar& v_minus) const {
     const PlanPoly<Scalar> h = h_of(z);
-    PlanPoly<Scalar> lim;  // 1 - (1 - t) phi(s) = 1 - (1 - t)(4 s - 4 s^2)
-    lim.n = 3;
-    const Scalar a = use_t ? (Scalar(1) - z(kLpDim - 1)) : Scalar(0);
-    lim.c[0] = Scalar(1);
-    lim.c[1] = Scalar(-4) * a;
-    lim.c[2] = Scalar(4) * a;
+    const PlanPoly<Scalar> lim = limit(z(kLpDim - 1));
     const Range<Scalar> rp = range_on(poly_axpy(Scalar(-1), lim, h), Scalar(0), Scalar(1));
     PlanPoly<Scalar> mh = h;
     for (int i = 0; i < mh.n; ++i) mh.c[i] = -mh.c[i];
@@ -486,8 +500,8 @@ SipResult<Scalar> solve_sip(const SipProblem<Scalar>& P, const Eigen::Matrix<Sca
     for (int i = 0; i < np; ++i) {
       const Scalar s = pts[i];
       const Vec g = grad_at(s);
-      const Scalar hv = h0(s), ph = P.use_t ? SipProblem<Scalar>::phi(s) : Scalar(0);
-      const Scalar lim0 = Scalar(1) - (Scalar(1) - t0) * ph;  // the limit at z0
+      const Scalar hv = h0(s), ph = P.use_t ? P.phi(s) : Scalar(0);
+      const Scalar lim0 = P.limit(t0)(s);  // the limit at z0
       Vec gp = g, gm = -g;
       gp(kLpDim - 1) = -ph;
       gm(kLpDim - 1) = -ph;
@@ -510,7 +524,7 @@ SipResult<Scalar> solve_sip(const SipProblem<Scalar>& P, const Eigen::Matrix<Sca
     }
     // t >= 0.05: asking for more than a 0.95 margin would pinch the band to zero width at s = 1/2,
     // where the exchange could only converge in the limit.
-    if (P.use_t) box(kLpDim - 1, Scalar(0.05), t0 + Scalar(1));
+    if (P.use_t) box(kLpDim - 1, P.t_floor, t0 + Scalar(1));
     Vec y;
     Eigen::Matrix<Scalar, kLpRows, 1> lam;
     if (solve_lp(lp, obj, y, lam) != LpStatus::Optimal) return out;
@@ -550,7 +564,7 @@ Scalar strict_start_t(const SipProblem<Scalar>& P, Eigen::Matrix<Scalar, kLpDim,
   Scalar worst = Scalar(-1);
   for (int i = 1; i < 256; ++i) {
     const Scalar s = Scalar(i) / Scalar(256);
-    const Scalar q = (fabs(h(s)) - Scalar(1)) / SipProblem<Scalar>::phi(s);
+    const Scalar q = (fabs(h(s)) - Scalar(kHLimit)) / P.phi(s);
     if (q > worst) worst = q;
   }
   Scalar add = (worst > Scalar(0) ? worst : Scalar(0)) + Scalar(0.01);
@@ -643,8 +657,13 @@ Result<Reachability<Scalar>> reachable_attitudes_degree(const SystemParams<Scala
   return make_result(R);
 }
 
-/// Free coefficients e_0..e_{n_shape-1} minimising max_w |h(w)| (the plan's margin) for one goal,
-/// for u(w) of degree 3 + n_shape; Unreachable when the best is not < 1.
+/// Free coefficients e_0..e_{n_shape-1} maximising the plan's margin min_w (1 - |h(w)|) for one goal,
+/// for u(w) of degree 3 + n_shape; Unreachable when no shape keeps |h| < kHLimit.
+/// Degree 4 is exact (max_margin_b4). Above, the margin is a semi-infinite LP whose optimum is often
+/// set by the fixed end values h_in, h_fin, where the exchange method converges only in the limit; so
+/// three candidates are computed and the one with the best exact margin (range_on) is returned:
+/// the quartic's optimum (never worse than degree 4), the plain band |h| <= t with t >= max(|h_in|,
+/// |h_fin|), and the weighted band |h| <= L - (L - t) 4 s (1 - s) that the end values never limit.
 template <class Scalar>
 struct ShapeChoice {
   Scalar e[kMaxShape] = {};
@@ -656,48 +675,73 @@ template <class Scalar>
 Result<ShapeChoice<Scalar>> max_margin_shape(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                              const Vector3<Scalar>& theta_fin, int degree,
                                              const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded()) {
+  using std::fabs;
   using Vec = Eigen::Matrix<Scalar, detail::kLpDim, 1>;
   ShapeChoice<Scalar> sc;
   sc.n_shape = degree - 3;
-  if (degree == 4) {
-    const auto m = max_margin_b4(params, theta_in, theta_fin, bounds);
-    if (!m) return {{}, m.status};
-    sc.e[0] = m.value.b4;
-    sc.margin = m.value.margin;
+  const auto quartic = max_margin_b4(params, theta_in, theta_fin, bounds);
+  if (degree == 4 || (!quartic && quartic.code() != ErrorCode::Unreachable)) {
+    if (!quartic) return {{}, quartic.status};
+    sc.e[0] = quartic.value.b4;
+    sc.margin = quartic.value.margin;
     return make_result(sc);
   }
-  const Status sb = detail::check_bounds(bounds);
-  if (!sb) return {{}, sb};
-  if (!std::isfinite(theta_fin(0)))
-    return make_error<ShapeChoice<Scalar>>(ErrorCode::AngleNotFinite, "theta_fin must be finite");
   const auto Hr = affine_h_n(params, theta_in, theta_fin(1), theta_fin(2), degree - 3);
   if (!Hr) return {{}, Hr.status};
   Scalar scale[kMaxShape];
   detail::shape_scales(Hr.value, scale);
-  detail::SipProblem<Scalar> P{&Hr.value, {}, false, theta_fin(0), true};
-  for (int k = 0; k < kMaxShape; ++k) P.scale[k] = scale[k];
-  Vec z0 = Vec::Zero();  // start: the zero shape, with a t large enough to be strictly feasible
-  z0(detail::kLpDim - 1) = detail::strict_start_t(P, z0);
-  if (!(z0(detail::kLpDim - 1) > Scalar(0)))
-    return make_error<ShapeChoice<Scalar>>(ErrorCode::SolverFailure, "no start point for the margin LP");
-  Vec obj = Vec::Zero();
-  obj(detail::kLpDim - 1) = Scalar(-1);
-  const auto s = detail::solve_sip(P, obj, z0, Scalar(0), Scalar(0), bounds);
-  // The LP over finitely many points bounds the optimum from below: t >= 1 there proves infeasibility.
-  if (s.relaxed && !(s.z(detail::kLpDim - 1) < Scalar(1)))
-    return make_error<ShapeChoice<Scalar>>(ErrorCode::Unreachable,
-                                           "no shape keeps |h(w)| < 1 on the whole path for this goal (Eq. 27)");
-  if (!s.relaxed)
-    return make_error<ShapeChoice<Scalar>>(ErrorCode::SolverFailure, "the margin LP could not be solved");
-  // Once the weighted margin saturates the problem is a pure feasibility one, where the exchange
-  // converges only linearly; any iterate whose exact max |h| is < 1 is a valid shape, and its margin
-  // is measured exactly here.
-  const Range<Scalar> rr = range_on(P.h_of(s.z), Scalar(0), Scalar(1));
-  const Scalar t = std::fabs(rr.min) > std::fabs(rr.max) ? std::fabs(rr.min) : std::fabs(rr.max);
-  if (!(t < Scalar(1)))
-    return make_error<ShapeChoice<Scalar>>(ErrorCode::SolverFailure, "the margin LP did not converge (exchange method)");
-  for (int k = 0; k < sc.n_shape; ++k) sc.e[k] = s.z(1 + k) / scale[k];
-  sc.margin = Scalar(1) - t;
+  auto exact_peak = [&](const Scalar* e) {
+    PlanPoly<Scalar> h = detail::poly_axpy(theta_fin(0), Hr.value.base.hx, Hr.value.base.h0);
+    for (int k = 0; k < sc.n_shape; ++k) h = detail::poly_axpy(e[k], Hr.value.hc[k], h);
+    const Range<Scalar> rr = range_on(h, Scalar(0), Scalar(1));
+    return fabs(rr.min) > fabs(rr.max) ? fabs(rr.min) : fabs(rr.max);  // NaN if non-finite
+  };
+  Scalar best_peak = std::numeric_limits<Scalar>::infinity();
+  if (quartic) {  // candidate 1: the quartic optimum, embedded
+    sc.e[0] = quartic.value.b4;
+    best_peak = exact_peak(sc.e);
+  }
+  bool proven_infeasible = false, any_lp = false;
+  const Scalar h_end = fabs(Hr.value.base.h0(Scalar(0))) > fabs(detail::poly_axpy(theta_fin(0), Hr.value.base.hx,
+                                                                                     Hr.value.base.h0)(Scalar(1)))
+                           ? fabs(Hr.value.base.h0(Scalar(0)))
+                           : fabs(detail::poly_axpy(theta_fin(0), Hr.value.base.hx, Hr.value.base.h0)(Scalar(1)));
+  for (int variant = 0; variant < 2; ++variant) {  // candidates 2 and 3
+    detail::SipProblem<Scalar> P{&Hr.value, {}, false, theta_fin(0), true};
+    for (int k = 0; k < kMaxShape; ++k) P.scale[k] = scale[k];
+    P.plain = variant == 0;
+    P.t_floor = P.plain ? h_end : Scalar(0.05);
+    Vec z0 = Vec::Zero();  // start: the zero shape, with a t large enough to be strictly feasible
+    z0(detail::kLpDim - 1) = detail::strict_start_t(P, z0);
+    if (!(z0(detail::kLpDim - 1) > Scalar(0))) continue;
+    Vec obj = Vec::Zero();
+    obj(detail::kLpDim - 1) = Scalar(-1);
+    const auto s = detail::solve_sip(P, obj, z0, Scalar(0), Scalar(0), bounds);
+    if (!s.relaxed) continue;
+    any_lp = true;
+    // The LP over finitely many points bounds the optimum from below: t >= L there proves infeasibility.
+    if (!(s.z(detail::kLpDim - 1) < Scalar(kHLimit))) {
+      proven_infeasible = true;
+      continue;
+    }
+    // Any iterate is a candidate: its margin is measured exactly.
+    Scalar e[kMaxShape] = {};
+    for (int k = 0; k < sc.n_shape; ++k) e[k] = s.z(1 + k) / scale[k];
+    const Scalar pk = exact_peak(e);
+    if (pk < best_peak) {
+      best_peak = pk;
+      for (int k = 0; k < kMaxShape; ++k) sc.e[k] = e[k];
+    }
+  }
+  if (!(best_peak < Scalar(kHLimit))) {
+    if (proven_infeasible || !quartic)
+      return make_error<ShapeChoice<Scalar>>(ErrorCode::Unreachable,
+                                             "no shape keeps |h(w)| < 1 on the whole path for this goal (Eq. 27)");
+    return make_error<ShapeChoice<Scalar>>(ErrorCode::SolverFailure,
+                                           any_lp ? "the margin LP did not converge (exchange method)"
+                                                  : "the margin LP could not be solved");
+  }
+  sc.margin = Scalar(1) - best_peak;
   return make_result(sc);
 }
 
