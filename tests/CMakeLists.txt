@@ -1,1 +1,81 @@
-# placeholder; the test suite is being written
+# ffplan ctest verification suite (Catch2 2.x). Every expected number comes from an independent
+# computation (first principles, finite differences, AutoDiff, dense LU, brute-force scans).
+find_package(Catch2 2 CONFIG REQUIRED)
+
+set(FFPLAN_TEST_WARNINGS -Wall -Wextra)
+
+# One Catch2 main, compiled once and linked into every test executable.
+add_library(ffplan_catch_main OBJECT cpp/catch_main.cpp)
+target_link_libraries(ffplan_catch_main PUBLIC Catch2::Catch2)
+target_compile_options(ffplan_catch_main PRIVATE ${FFPLAN_TEST_WARNINGS})
+if(FFPLAN_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 + ASan: a false -Wmaybe-uninitialized inside libstdc++'s <regex>, used by Catch2's main.
+  target_compile_options(ffplan_catch_main PRIVATE -Wno-maybe-uninitialized)
+endif()
+ffplan_sanitize(ffplan_catch_main)
+
+# ffplan_add_test(<name> [VERIFY] SOURCES <files...>)
+function(ffplan_add_test name)
+  cmake_parse_arguments(ARG "VERIFY" "" "SOURCES" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES} $<TARGET_OBJECTS:ffplan_catch_main>)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
+  if(ARG_VERIFY AND TARGET ffplan::verify)
+    target_link_libraries(${name} PRIVATE ffplan::verify Catch2::Catch2)
+    target_compile_definitions(${name} PRIVATE FFPLAN_TEST_HAVE_VERIFY=1)
+  else()
+    target_link_libraries(${name} PRIVATE ffplan::ffplan Catch2::Catch2)
+  endif()
+  target_compile_options(${name} PRIVATE ${FFPLAN_TEST_WARNINGS})
+  ffplan_sanitize(${name})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "cpp" TIMEOUT 120)
+endfunction()
+
+ffplan_add_test(test_dynamics SOURCES cpp/test_dynamics.cpp)
+ffplan_add_test(test_transform SOURCES cpp/test_transform.cpp)
+ffplan_add_test(test_planner VERIFY SOURCES cpp/test_planner.cpp)
+ffplan_add_test(test_errors VERIFY SOURCES cpp/test_errors.cpp)
+ffplan_add_test(test_float VERIFY SOURCES cpp/test_float.cpp)
+ffplan_add_test(test_general_transform SOURCES cpp/test_general_transform.cpp)
+target_compile_definitions(test_general_transform PRIVATE FFPLAN_TEST_SEPARATE_MAIN=1)
+
+# Suites that include ffplan/verify.hpp unconditionally (CVODE).
+if(TARGET ffplan::verify)
+  ffplan_add_test(test_reachability VERIFY SOURCES cpp/test_reachability.cpp)
+  ffplan_add_test(test_simulate VERIFY SOURCES cpp/test_simulate.cpp)
+  ffplan_add_test(test_general_planner VERIFY SOURCES cpp/test_general_planner.cpp)
+endif()
+
+# A translation unit without exceptions or RTTI that uses the whole core (its own main).
+add_executable(test_noexcept cpp/test_noexcept.cpp)
+target_link_libraries(test_noexcept PRIVATE ffplan::ffplan)
+target_compile_options(test_noexcept PRIVATE -fno-exceptions -fno-rtti -Wall -Wextra -Werror)
+ffplan_sanitize(test_noexcept)
+add_test(NAME test_noexcept COMMAND test_noexcept)
+set_tests_properties(test_noexcept PROPERTIES LABELS "cpp" TIMEOUT 60)
+
+# Install the build tree into a scratch prefix, then configure, build and run an outside project
+# that uses find_package(ffplan CONFIG REQUIRED). Nothing is downloaded.
+add_test(NAME test_install_consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DFFPLAN_BUILD_DIR=${CMAKE_BINARY_DIR}
+    -DFFPLAN_PREFIX=${CMAKE_BINARY_DIR}/install-test
+    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DCONSUMER_BINARY_DIR=${CMAKE_BINARY_DIR}/consumer-test
+    -DCONSUMER_GENERATOR=${CMAKE_GENERATOR}
+    -DCONSUMER_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -DCONSUMER_BUILD_TYPE=${CMAKE_BUILD_TYPE}
+    -DCONSUMER_WITH_VERIFY=${FFPLAN_BUILD_VERIFY}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(test_install_consumer PROPERTIES LABELS "install" TIMEOUT 300)
+
+# The fuzz entry point without libFuzzer (any compiler): replays the regression corpus and a fixed
+# stream of random inputs; under FFPLAN_SANITIZE it runs with ASan + UBSan. (make test-fuzz runs libFuzzer.)
+add_executable(fuzz_core_replay fuzz/fuzz_core.cpp)
+target_compile_definitions(fuzz_core_replay PRIVATE FFPLAN_FUZZ_STANDALONE=1)
+target_link_libraries(fuzz_core_replay PRIVATE ffplan::ffplan)
+ffplan_sanitize(fuzz_core_replay)
+file(GLOB FFPLAN_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/*)
+add_test(NAME fuzz_core_corpus COMMAND fuzz_core_replay ${FFPLAN_FUZZ_CORPUS})
+add_test(NAME fuzz_core_random COMMAND fuzz_core_replay)
+set_tests_properties(fuzz_core_corpus fuzz_core_random PROPERTIES LABELS "fuzz" TIMEOUT 120)

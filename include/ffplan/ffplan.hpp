@@ -9,5 +9,8 @@
 #include "ffplan/polynomial.hpp"
 #include "ffplan/transform.hpp"
 #include "ffplan/planner.hpp"
+#include "ffplan/lp.hpp"
 #include "ffplan/reachability.hpp"
+#include "ffplan/general_transform.hpp"
+#include "ffplan/general_planner.hpp"
 #include "ffplan/version.hpp"

@@ -39,6 +39,8 @@ enum class ErrorCode : int {
   // input ranges (appended)
   ParamOutOfRange,     ///< a mass or inertia outside [1e-12, 1e12] or a length above 1e6 m
   AngleOutOfRange,     ///< an angle beyond +-1e4 rad (about 1600 turns)
+  // general-mount planner (ffplan/general_planner.hpp; appended)
+  GoalOnOtherSheet,    ///< continuation from theta_in ends on another solution of (u, v, w)_fin than theta_fin
 };
 
 /// Outcome of a fallible call: a code and a static, human-readable message (never null).
@@ -104,6 +106,7 @@ constexpr const char* to_string(ErrorCode c) {
     case ErrorCode::NoConvergence: return "NoConvergence";
     case ErrorCode::ParamOutOfRange: return "ParamOutOfRange";
     case ErrorCode::AngleOutOfRange: return "AngleOutOfRange";
+    case ErrorCode::GoalOnOtherSheet: return "GoalOnOtherSheet";
   }
   return "Unknown";
 }
