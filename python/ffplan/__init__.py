@@ -2,8 +2,9 @@
 
 Python interface to the ffplan C++ core, after Papadopoulos & Nanos, "On Configuration Planning
 for Free-floating Space Robots": a spacecraft (body 0) carrying a 2-link arm (bodies 1, 2),
-zero angular momentum (Eq. 4), the CM-mount transform (Eqs. 25-27) and the polynomial planner
-(Eqs. 28-31), with an independent SUNDIALS CVODE check of the attitude.
+zero angular momentum (Eq. 4), the CM-mount transform (Eqs. 25-27), the polynomial planner
+(Eqs. 28-31) with its exact reachable attitudes and b4 ranges, and independent SUNDIALS CVODE checks:
+of the attitude (Eq. 4) and a forward simulation of the feed-forward torques (Eq. 1).
 
 All physics is computed in C++ (``ffplan._core``); this package converts, formats and plots.
 Units: radians, seconds, SI. Degrees appear only in the command line (``ffplan --help``) and
@@ -17,51 +18,81 @@ Example::
     pl = ffplan.plan(p, d([10, 40, 45]), d([-45, 60, 70]), T=10.0, b4=1.0)
     traj = pl.sample(np.linspace(0, pl.T, 201))                 # traj.theta: (201, 3), rad
     chk = ffplan.verify_attitude(p, pl)                         # chk.max_error, rad
+    R = ffplan.reachable_attitudes(p, d([10, 40, 45]), d(60), d(70))  # R.lo, R.hi: theta0_fin, rad
+    best = ffplan.plan(p, d([10, 40, 45]), d([-45, 60, 70]), T=10.0, b4=None)  # maximum margin
+    sim = ffplan.simulate(p, pl)                                # sim.max_tracking_error, rad
 """
 from ._core import (
+    ActiveConstraint,
+    AffineH,
     AttitudeCheck,
     ErrorCode,
     FfplanError,
+    Interval,
     Peaks,
     Plan,
     PlanningError,
+    ReachEnd,
+    Reachability,
+    Simulation,
     SystemParams,
     Trajectory,
     __version__,
+    affine_h,
     angular_momentum,
+    b4_interval,
     cm_coefficients,
     coriolis,
     d_terms,
     joint_torques,
+    max_margin_b4,
+    max_margin_shape,
     pfaffian,
     plan,
+    reachable_attitudes,
     reduced_inertia,
+    simulate,
     spacecraft_rate,
     transform_forward,
     transform_inverse,
     verify_attitude,
 )
+from .analysis import SensitivityRecord, sensitivity
 
 __all__ = [
+    "ActiveConstraint",
+    "AffineH",
     "AttitudeCheck",
     "ErrorCode",
     "FfplanError",
+    "Interval",
     "Peaks",
     "Plan",
     "PlanningError",
+    "ReachEnd",
+    "Reachability",
+    "SensitivityRecord",
+    "Simulation",
     "SystemParams",
     "Trajectory",
-    "__version__",
+    "affine_h",
     "angular_momentum",
+    "b4_interval",
     "cm_coefficients",
     "coriolis",
     "d_terms",
     "joint_torques",
+    "max_margin_b4",
+    "max_margin_shape",
     "pfaffian",
     "plan",
+    "reachable_attitudes",
     "reduced_inertia",
+    "sensitivity",
+    "simulate",
     "spacecraft_rate",
     "transform_forward",
     "transform_inverse",
     "verify_attitude",
+    "__version__",
 ]

@@ -38,6 +38,9 @@ class ErrorCode(enum.StrEnum):
     ChartBoundary = "ChartBoundary"
     SingularJacobian = "SingularJacobian"
     NoConvergence = "NoConvergence"
+    ParamOutOfRange = "ParamOutOfRange"
+    AngleOutOfRange = "AngleOutOfRange"
+    GoalOnOtherSheet = "GoalOnOtherSheet"
 
 class FfplanError(ValueError):
     """An ffplan core call failed; .code is the ErrorCode."""
@@ -110,7 +113,10 @@ class Plan:
     """A planned rest-to-rest maneuver (Section III.B, Eqs. 17, 25-31). Made by plan()."""
     @property
     def b(self) -> NDArray[np.float64]:
-        """b_0..b_4 of u(w) = sum b_i w^i (Eq. 28)."""
+        """b_0..b_n of u(w) = sum b_i w^i (Eq. 28), n = degree (degree + 1 entries)."""
+    @property
+    def shape(self) -> NDArray[np.float64]:
+        """The degree - 3 free coefficients; shape[0] is b4."""
     @property
     def b4(self) -> float: ...
     @property
@@ -189,9 +195,15 @@ def transform_inverse(
 ) -> NDArray[np.float64]:
     """Eq. 26."""
 def plan(
-    params: SystemParams, theta_in: ArrayLike, theta_fin: ArrayLike, T: float, b4: float = 1.0
+    params: SystemParams,
+    theta_in: ArrayLike,
+    theta_fin: ArrayLike,
+    T: float,
+    b4: float | None = 1.0,
+    degree: int = 4,
+    shape: ArrayLike | None = None,
 ) -> Plan:
-    """Eqs. 28-31; raises PlanningError."""
+    """Eqs. 28-31 (u(w) of degree 4..11; b4=None: maximum margin); raises PlanningError."""
 def verify_attitude(
     params: SystemParams,
     plan: Plan,
@@ -201,3 +213,146 @@ def verify_attitude(
     max_steps: int = 200000,
 ) -> AttitudeCheck:
     """CVODE on Eq. 4."""
+
+class ActiveConstraint:
+    """The constraint active at an interval end: 'h=+1', 'h=-1' (Eq. 27 at w), 'b4_min', 'b4_max' or 'none'."""
+    @property
+    def kind(self) -> str: ...
+    @property
+    def w(self) -> float:
+        """w = theta1 (rad) where |h| = 1; nan for the b4 bounds."""
+
+class Interval:
+    """An open interval (lo, hi) of feasible b4 (Eqs. 27, 31)."""
+    @property
+    def lo(self) -> float: ...
+    @property
+    def hi(self) -> float: ...
+    @property
+    def at_lo(self) -> ActiveConstraint: ...
+    @property
+    def at_hi(self) -> ActiveConstraint: ...
+    def contains(self, x: float) -> bool:
+        """lo < x < hi."""
+
+class ReachEnd:
+    """One end of the reachable attitude interval."""
+    @property
+    def theta0(self) -> float: ...
+    @property
+    def b4(self) -> float: ...
+    @property
+    def lower(self) -> ActiveConstraint: ...
+    @property
+    def upper(self) -> ActiveConstraint: ...
+
+class Reachability:
+    """Reachable theta0_fin in (lo, hi), rad; single-segment physical bound (bound_lo, bound_hi)."""
+    @property
+    def lo(self) -> float: ...
+    @property
+    def hi(self) -> float: ...
+    @property
+    def at_lo(self) -> ReachEnd: ...
+    @property
+    def at_hi(self) -> ReachEnd: ...
+    @property
+    def bound_lo(self) -> float: ...
+    @property
+    def bound_hi(self) -> float: ...
+
+class AffineH:
+    """h(s) = h0(s) + hx(s) theta0_fin + hb(s) b4 (Eq. 31), polynomials in s = (w - w_in) / (w_fin - w_in)."""
+    @property
+    def h0(self) -> NDArray[np.float64]: ...
+    @property
+    def hx(self) -> NDArray[np.float64]: ...
+    @property
+    def hb(self) -> NDArray[np.float64]: ...
+    @property
+    def w_in(self) -> float: ...
+    @property
+    def w_fin(self) -> float: ...
+    @property
+    def u_in(self) -> float: ...
+    @property
+    def u_fin0(self) -> float: ...
+    @property
+    def alpha(self) -> NDArray[np.float64]: ...
+    def __call__(self, s: ArrayLike, theta0_fin: float, b4: float) -> float | NDArray[np.float64]: ...
+
+class Simulation:
+    """Forward simulation of a plan's feed-forward torques (Eq. 1) by CVODE: reduced and full models."""
+    @property
+    def t(self) -> NDArray[np.float64]: ...
+    @property
+    def theta(self) -> NDArray[np.float64]: ...
+    @property
+    def theta_full(self) -> NDArray[np.float64]: ...
+    @property
+    def theta_plan(self) -> NDArray[np.float64]: ...
+    @property
+    def tau(self) -> NDArray[np.float64]: ...
+    @property
+    def cm_full(self) -> NDArray[np.float64]: ...
+    @property
+    def max_tracking_error(self) -> float: ...
+    @property
+    def final_attitude_error(self) -> float: ...
+    @property
+    def max_tracking_error_full(self) -> float: ...
+    @property
+    def final_attitude_error_full(self) -> float: ...
+    @property
+    def max_model_difference(self) -> float: ...
+    @property
+    def max_cm_drift(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def steps_full(self) -> int: ...
+
+def affine_h(params: SystemParams, theta_in: ArrayLike, theta1_fin: float, theta2_fin: float) -> AffineH:
+    """h of Eq. 31, affine in (theta0_fin, b4) (Eq. 30 solved)."""
+def b4_interval(
+    params: SystemParams,
+    theta_in: ArrayLike,
+    theta_fin: ArrayLike,
+    b4_bounds: tuple[float, float] | ArrayLike | None = None,
+) -> Interval | None:
+    """Feasible b4 for one goal (Eqs. 27, 31), exactly; None when empty."""
+def reachable_attitudes(
+    params: SystemParams,
+    theta_in: ArrayLike,
+    theta1_fin: float,
+    theta2_fin: float,
+    b4_bounds: tuple[float, float] | ArrayLike | None = (-100.0, 100.0),
+    degree: int = 4,
+) -> Reachability | None:
+    """Reachable theta0_fin (Eqs. 27, 31), exactly; None when empty."""
+def max_margin_b4(
+    params: SystemParams,
+    theta_in: ArrayLike,
+    theta_fin: ArrayLike,
+    b4_bounds: tuple[float, float] | ArrayLike | None = None,
+) -> tuple[float, float]:
+    """(b4, margin) maximising min_w (1 - |h(w)|) (Eqs. 27, 31); raises PlanningError."""
+def max_margin_shape(
+    params: SystemParams,
+    theta_in: ArrayLike,
+    theta_fin: ArrayLike,
+    degree: int = 5,
+    b4_bounds: tuple[float, float] | ArrayLike | None = None,
+) -> tuple[NDArray[np.float64], float]:
+    """(shape, margin) for u(w) of the given degree (Eqs. 27, 31); raises PlanningError."""
+def simulate(
+    params: SystemParams,
+    plan: Plan,
+    true_params: SystemParams | None = None,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    n_out: int = 501,
+    full_model: bool = True,
+    max_steps: int = 500000,
+) -> Simulation:
+    """CVODE forward simulation of the feed-forward torques (Eq. 1 + Eq. 3; full three-body model)."""

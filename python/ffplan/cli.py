@@ -3,6 +3,8 @@
 Subcommands:
   example         the paper's Section IV example: summary, Figs. 2-6, GIF, CSV, JSON
   plan            the same for a maneuver file (TOML; see ``ffplan config-example``)
+  reach           exact reachable final attitudes and b4 ranges (Eqs. 27, 31), map of (theta0_fin, b4)
+  sensitivity     final errors of the feed-forward torques when the real parameters differ (CVODE)
   config-example  print the shipped example maneuver file
 
 Exit codes: 0 success; 1 output could not be written or the check failed to run; 2 bad usage or
@@ -13,13 +15,16 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
 
 from . import _core
+from .analysis import sensitivity
 from .config import ConfigError, Maneuver, example_config_text, load_config, paper_example
 
 EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, EXIT_UNPLANNABLE = 0, 1, 2, 3
@@ -31,6 +36,8 @@ outputs (in --out, default ./ffplan-out/):
   fig2_motion.png .. fig6_tau1_upper_arm.png   figures after the paper's Figs. 2-6
   motion.gif                                   animation of the maneuver
   trajectory.csv, trajectory.json              the sampled trajectory
+  reach_map.png, reach_map.csv                 (reach) feasible (theta0_fin, b4) of the quartic u(w)
+  sensitivity.png                              (sensitivity) final errors vs parameter error
 exit codes: 0 ok, 1 output/verification failure, 2 bad usage or maneuver file, 3 goal cannot be planned
 """
 
@@ -57,6 +64,62 @@ def _plan(m: Maneuver):
         if code == "DurationInvalid":
             raise _Fail(f"{m.source}: [timing] T_s: {e}", EXIT_USAGE) from None
         raise _Fail(f"{m.source}: cannot plan this goal ({code}): {e}", EXIT_UNPLANNABLE) from None
+
+
+_PAPER_B4_BOUNDS = (-100.0, 100.0)  # Section IV's scan range of b4
+
+
+def _active_doc(a) -> dict:
+    d = {"kind": a.kind}
+    if a.kind in ("h=+1", "h=-1"):
+        d["w_deg"] = float(_deg(a.w))
+    return d
+
+
+def _active_text(a) -> str:
+    if a.kind in ("h=+1", "h=-1"):
+        return f"{a.kind} at w = theta1 = {_deg(a.w):.2f} deg"
+    return a.kind
+
+
+def _pair_text(lower, upper) -> str:
+    a, b = _active_text(lower), _active_text(upper)
+    return a if a == b else f"{a} and {b}"
+
+
+def _interval_doc(iv) -> dict | None:
+    if iv is None:
+        return None
+    return {"lo": iv.lo, "hi": iv.hi, "at_lo": _active_doc(iv.at_lo), "at_hi": _active_doc(iv.at_hi)}
+
+
+def _bounds_doc(bounds):
+    return None if bounds is None else [None if math.isinf(x) else x for x in bounds]
+
+
+def _reach_doc(R, degree: int) -> dict:
+    d = {"degree": degree, "empty": R is None}
+    if R is not None:
+        d["lo_deg"] = float(_deg(R.lo))
+        d["hi_deg"] = float(_deg(R.hi))
+        d["width_deg"] = float(_deg(R.hi - R.lo))
+        for key, end in (("at_lo", R.at_lo), ("at_hi", R.at_hi)):
+            d[key] = {"theta0_deg": float(_deg(end.theta0)), "b4": end.b4, "lower": _active_doc(end.lower),
+                      "upper": _active_doc(end.upper)}
+    return d
+
+
+def _example_reach(m: Maneuver) -> dict | None:
+    """The exact reachable interval (b4 in the paper's range) and the goal's b4 interval (unbounded)."""
+    try:
+        R = _core.reachable_attitudes(m.params, m.theta_in, m.theta_fin[1], m.theta_fin[2], _PAPER_B4_BOUNDS)
+        iv = _core.b4_interval(m.params, m.theta_in, m.theta_fin, None)
+    except _core.FfplanError:
+        return None
+    doc = {"b4_bounds": list(_PAPER_B4_BOUNDS), "reachable": _reach_doc(R, 4), "b4_interval": _interval_doc(iv)}
+    if R is not None:
+        doc["physical_bound_deg"] = [float(_deg(R.bound_lo)), float(_deg(R.bound_hi))]
+    return doc
 
 
 def _summary(m: Maneuver, pl, pk, chk, rtol, atol) -> dict:
@@ -98,6 +161,7 @@ def _summary(m: Maneuver, pl, pk, chk, rtol, atol) -> dict:
             "steps": chk.steps,
             "rhs_evals": chk.rhs_evals,
         },
+        "reach": _example_reach(m),
     }
 
 
@@ -116,6 +180,24 @@ def _print_summary(s: dict, title: str, files: list[Path], out: Path) -> None:
           f"|theta0_dot| = {k['theta0_dot_deg_s']:.3f} deg/s")
     print(f"  CVODE attitude check (Eq. 4, rtol {v['rtol']:.0e}, atol {v['atol']:.0e}): max |error| = "
           f"{v['max_error_rad']:.3e} rad, final = {v['final_error_rad']:.3e} rad ({v['steps']} steps)")
+    r = s.get("reach")
+    if r is not None:
+        R = r["reachable"]
+        bl, bh = r["b4_bounds"]
+        if R["empty"]:
+            print(f"  exact reachable theta0_fin (b4 in ({bl:g}, {bh:g}), Eqs. 27, 31): none")
+        else:
+            pb = r["physical_bound_deg"]
+            print(f"  exact reachable theta0_fin (b4 in ({bl:g}, {bh:g}), Eqs. 27, 31): ({R['lo_deg']:.3f}, "
+                  f"{R['hi_deg']:.3f}) deg; one-segment physical bound ({pb[0]:.3f}, {pb[1]:.3f}) deg")
+        iv = r["b4_interval"]
+        g0 = i["theta_fin_deg"][0]
+        if iv is None:
+            print(f"  exact feasible b4 for theta0_fin = {g0:g} deg: none")
+        else:
+            inside = "inside" if iv["lo"] < i["b4"] < iv["hi"] else "outside"
+            print(f"  exact feasible b4 for theta0_fin = {g0:g} deg: ({iv['lo']:.3f}, {iv['hi']:.3f}) "
+                  f"(unbounded; b4 = {i['b4']:g} is {inside})")
     print(f"  wrote {len(files)} files to {out}/:")
     for f in files:
         print(f"    {f.name}")
@@ -177,6 +259,281 @@ def run(m: Maneuver, out: Path, *, as_json: bool, samples: int, gif: bool, title
     return EXIT_OK
 
 
+class Progress:
+    """A plain progress bar on stderr, shown only once the work has taken longer than `delay` seconds."""
+
+    def __init__(self, total: int, label: str, *, delay: float = 1.0, stream=None, width: int = 30):
+        self.total, self.label, self.delay, self.width = max(1, int(total)), label, delay, width
+        self.stream = sys.stderr if stream is None else stream
+        self.t0 = time.monotonic()
+        self.shown = False
+        self._last = -1.0
+        self._done = -1
+
+    def update(self, done: int) -> None:
+        now = time.monotonic()
+        if self.shown and done == self._done:
+            return
+        if now - self.t0 < self.delay or (self.shown and now - self._last < 0.1 and done < self.total):
+            return
+        self.shown, self._last, self._done = True, now, done
+        frac = min(1.0, done / self.total)
+        n = int(round(frac * self.width))
+        self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] {100 * frac:3.0f}% "
+                          f"({done}/{self.total}, {now - self.t0:.1f} s)")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.shown:
+            self.update(self.total)
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _maneuver(args) -> tuple[Maneuver, str]:
+    if getattr(args, "config", None) is None:
+        return paper_example(), "paper example (Section IV, Table 1)"
+    return load_config(args.config), f"maneuver {args.config}"
+
+
+def _unplannable(m: Maneuver, e: _core.FfplanError) -> _Fail:
+    return _Fail(f"{m.source}: cannot plan this goal ({e.code}): {e}", EXIT_UNPLANNABLE)
+
+
+def _b4_grid(bounds, curves_lo, curves_hi, step):
+    """The b4 axis of the map: the bounds (if any) and the exact boundary curves, padded by 5 %."""
+    vals = [x for x in (curves_lo + curves_hi) if math.isfinite(x)]
+    if bounds is not None:
+        vals += [x for x in bounds if math.isfinite(x)]
+    if not vals:
+        vals = [-1.0, 1.0]
+    lo, hi = min(vals), max(vals)
+    if bounds is not None and all(math.isfinite(x) for x in bounds):  # the bounded box, and a little beyond
+        lo, hi = min(lo, bounds[0]), max(hi, bounds[1])
+    pad = 0.05 * (hi - lo) if hi > lo else 1.0
+    lo, hi = lo - pad, hi + pad
+    if step is None:
+        step = (hi - lo) / 400.0
+    n = int(math.floor((hi - lo) / step)) + 1
+    if n > 20001:
+        raise _Fail(f"--b4-step {step:g} gives {n} rows over [{lo:.4g}, {hi:.4g}]: at most 20001", EXIT_USAGE)
+    return lo + step * np.arange(n)
+
+
+def run_reach(m: Maneuver, out: Path, *, degrees: list[int], bounds, theta0_step_deg: float, b4_step: float | None,
+              as_json: bool, title: str) -> int:
+    th_in, th_fin = m.theta_in, m.theta_fin
+    reach = {}
+    failures = []
+    for deg in degrees:
+        try:
+            reach[deg] = _core.reachable_attitudes(m.params, th_in, th_fin[1], th_fin[2], bounds, deg)
+        except _core.FfplanError as e:
+            if str(e.code) == "SolverFailure":  # a numerical failure of one degree: report it, keep the others
+                reach[deg] = e
+                failures.append(deg)
+                continue
+            raise _unplannable(m, e) from None
+    try:
+        iv_goal = _core.b4_interval(m.params, th_in, th_fin, bounds)
+        iv_goal_free = _core.b4_interval(m.params, th_in, th_fin, None)
+        R4 = reach[4] if 4 in reach and not isinstance(reach.get(4), Exception) else \
+            _core.reachable_attitudes(m.params, th_in, th_fin[1], th_fin[2], bounds, 4)
+        a = _core.affine_h(m.params, th_in, th_fin[1], th_fin[2])
+    except _core.FfplanError as e:
+        raise _unplannable(m, e) from None
+    # The physical single-segment bound comes with every non-empty result (it depends on neither the degree nor
+    # b4); when the quartic reaches nothing it is recomputed here from Eq. 25 for the plot's range (NOTES.md:
+    # u_fin - u_in = -int v dw with v = alpha1 + 2 alpha3 h, |h| < 1).
+    x_c = (a.u_in - a.alpha[1] * (a.w_fin - a.w_in) - a.u_fin0) / a.alpha[0]
+    half = 2 * a.alpha[3] * abs(a.w_fin - a.w_in) / a.alpha[0]
+    bound = (x_c - half, x_c + half) if R4 is None else (R4.bound_lo, R4.bound_hi)
+
+    # the map: theta0_fin over the physical bound (padded), b4 over the bounds and the exact boundary
+    b_lo_deg, b_hi_deg = _deg(bound[0]), _deg(bound[1])
+    pad = 0.06 * (b_hi_deg - b_lo_deg)
+    x0, x1 = b_lo_deg - pad, b_hi_deg + pad
+    n_x = int(math.floor((x1 - x0) / theta0_step_deg)) + 1
+    if n_x > 20001:
+        raise _Fail(f"--theta0-step-deg {theta0_step_deg:g} gives {n_x} columns over [{x0:.4g}, {x1:.4g}] deg: "
+                    "at most 20001", EXIT_USAGE)
+    theta0_deg = x0 + theta0_step_deg * np.arange(n_x)
+    fine_deg = np.linspace(x0, x1, max(2001, n_x))
+    goal = th_fin.copy()
+    prog = Progress(len(fine_deg) + 2 * len(theta0_deg), "reach: b4 intervals")
+    curve_lo, curve_hi = np.full(len(fine_deg), np.nan), np.full(len(fine_deg), np.nan)
+    done = 0
+    for k, x in enumerate(fine_deg):  # the exact boundary of |h| < 1 (no b4 bound)
+        goal[0] = np.deg2rad(x)
+        iv = _core.b4_interval(m.params, th_in, goal, None)
+        if iv is not None:
+            curve_lo[k], curve_hi[k] = iv.lo, iv.hi
+        done += 1
+        prog.update(done)
+    b4_axis = _b4_grid(bounds, [x for x in curve_lo if x == x], [x for x in curve_hi if x == x], b4_step)
+    feasible = np.zeros((len(b4_axis), len(theta0_deg)), dtype=bool)
+    for j, x in enumerate(theta0_deg):  # the grid, from the exact interval of each column (with the bounds)
+        goal[0] = np.deg2rad(x)
+        iv = _core.b4_interval(m.params, th_in, goal, bounds)
+        if iv is not None:
+            feasible[:, j] = (b4_axis > iv.lo) & (b4_axis < iv.hi)
+        done += 1
+        prog.update(done)
+
+    doc = {
+        "ffplan_version": _core.__version__,
+        "source": m.source,
+        "input": {
+            "theta_in_deg": _deg(th_in).tolist(),
+            "theta1_fin_deg": float(_deg(th_fin[1])),
+            "theta2_fin_deg": float(_deg(th_fin[2])),
+            "goal_theta0_fin_deg": float(_deg(th_fin[0])),
+            "b4": m.b4,
+            "b4_bounds": _bounds_doc(bounds),
+            "degrees": list(degrees),
+        },
+        "physical_bound_deg": [float(b_lo_deg), float(b_hi_deg)],
+        "reachable": [
+            {"degree": d, "error": f"{r.code}: {r}"} if isinstance(r, Exception) else _reach_doc(r, d)
+            for d, r in reach.items()
+        ],
+        "goal_b4_interval": _interval_doc(iv_goal),
+        "goal_b4_interval_unbounded": _interval_doc(iv_goal_free),
+        "map": {"theta0_deg": [float(theta0_deg[0]), float(theta0_deg[-1]), len(theta0_deg)],
+                "b4": [float(b4_axis[0]), float(b4_axis[-1]), len(b4_axis)],
+                "feasible_fraction": float(feasible.mean())},
+    }
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        csv_path = out / "reach_map.csv"
+        b_str = [f"{b:.10g}" for b in b4_axis]
+        with open(csv_path, "w", newline="") as f:
+            f.write("theta0_deg,b4,feasible\r\n")
+            for j, x in enumerate(theta0_deg):
+                xs = f"{x:.10g}"
+                f.write("".join(f"{xs},{b},{int(ok)}\r\n" for b, ok in zip(b_str, feasible[:, j])))
+                done += 1
+                prog.update(done)
+        prog.close()
+        from .figures import reach_map_figure  # matplotlib only when drawing
+
+        png_path = out / "reach_map.png"
+        fig = reach_map_figure(theta0_deg, b4_axis, feasible, fine_deg, curve_lo, curve_hi, bounds=bounds,
+                               bound_deg=(b_lo_deg, b_hi_deg), reach={d: r for d, r in reach.items()
+                                                                      if not isinstance(r, Exception)},
+                               goal_deg=float(_deg(th_fin[0])), goal_b4=m.b4, goal_iv=iv_goal,
+                               joints_deg=(float(_deg(th_fin[1])), float(_deg(th_fin[2]))),
+                               start_deg=_deg(th_in).tolist())
+        fig.savefig(png_path, dpi=130)
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    except OSError as e:
+        raise _Fail(f"cannot write to {out}: {e.strerror or e}", EXIT_RUNTIME) from None
+    files = [png_path, csv_path]
+    if as_json:
+        doc["files"] = [str(f) for f in files]
+        print(json.dumps(doc, indent=1))
+    else:
+        _print_reach(doc, reach, title, files, out)
+    if failures:
+        print(f"error: reachability failed for degree {', '.join(map(str, failures))} "
+              f"({reach[failures[0]].code}: {reach[failures[0]]})", file=sys.stderr)
+        return EXIT_RUNTIME
+    return EXIT_OK
+
+
+def _print_reach(doc, reach, title, files, out) -> None:
+    i = doc["input"]
+    f3 = lambda a: "(" + ", ".join(f"{x:g}" for x in a) + ")"  # noqa: E731
+    b = i["b4_bounds"]
+    btxt = "unbounded" if b is None else "in (" + ", ".join("-inf" if x is None and k == 0 else "inf" if x is None
+                                                            else f"{x:g}" for k, x in enumerate(b)) + ")"
+    print(f"ffplan {doc['ffplan_version']} - exact reachable attitudes (Eqs. 27, 31), {title}")
+    print(f"  start theta = {f3(i['theta_in_deg'])} deg; goal theta1 = {i['theta1_fin_deg']:g} deg, "
+          f"theta2 = {i['theta2_fin_deg']:g} deg; b4 {btxt}")
+    pb = doc["physical_bound_deg"]
+    print(f"  physical bound of one segment (any degree of u(w)): theta0_fin in ({pb[0]:.3f}, {pb[1]:.3f}) deg")
+    for d, r in reach.items():
+        if isinstance(r, Exception):
+            print(f"  degree {d:2d}: not computed ({r.code}: {r})")
+        elif r is None:
+            print(f"  degree {d:2d}: no reachable theta0_fin")
+        else:
+            print(f"  degree {d:2d}: theta0_fin in ({_deg(r.lo):.3f}, {_deg(r.hi):.3f}) deg, width "
+                  f"{_deg(r.hi - r.lo):.3f} deg ({100 * (r.hi - r.lo) / (r.bound_hi - r.bound_lo):.1f} % of the bound)")
+            print(f"             low end:  {_pair_text(r.at_lo.lower, r.at_lo.upper)} (b4 = {r.at_lo.b4:.4g})")
+            print(f"             high end: {_pair_text(r.at_hi.lower, r.at_hi.upper)} (b4 = {r.at_hi.b4:.4g})")
+    g0 = i["goal_theta0_fin_deg"]
+    iv, ivf = doc["goal_b4_interval"], doc["goal_b4_interval_unbounded"]
+    if iv is None:
+        print(f"  goal theta0_fin = {g0:g} deg (degree 4): no feasible b4 (b4 {btxt})")
+    else:
+        at = lambda a: a["kind"] + (f" at w = {a['w_deg']:.2f} deg" if "w_deg" in a else "")  # noqa: E731
+        print(f"  goal theta0_fin = {g0:g} deg (degree 4): b4 in ({iv['lo']:.3f}, {iv['hi']:.3f}) "
+              f"[{at(iv['at_lo'])} / {at(iv['at_hi'])}]")
+        if ivf is not None and (ivf["lo"] != iv["lo"] or ivf["hi"] != iv["hi"]):
+            print(f"      without the b4 bounds: ({ivf['lo']:.3f}, {ivf['hi']:.3f}) "
+                  f"[{at(ivf['at_lo'])} / {at(ivf['at_hi'])}]")
+    mp = doc["map"]
+    print(f"  map: {mp['theta0_deg'][2]} x {mp['b4'][2]} grid, {100 * mp['feasible_fraction']:.1f} % feasible")
+    print(f"  wrote {len(files)} files to {out}/:")
+    for f in files:
+        print(f"    {f.name}")
+
+
+def run_sensitivity(m: Maneuver, out: Path, *, as_json: bool, title: str) -> int:
+    pl = _plan(m)
+    try:
+        recs = sensitivity(m.params, pl)
+    except _core.FfplanError as e:
+        raise _Fail(f"simulation failed ({e.code}): {e}", EXIT_RUNTIME) from None
+    doc = {
+        "ffplan_version": _core.__version__,
+        "source": m.source,
+        "method": "feed-forward torques of the plan (Eq. 1, planning parameters) applied to a system with one "
+                  "parameter scaled by (1 + fraction); SUNDIALS CVODE on Eq. 1 + Eq. 3, rtol 1e-10",
+        "input": {"theta_in_deg": _deg(m.theta_in).tolist(), "theta_fin_deg": _deg(m.theta_fin).tolist(),
+                  "T_s": m.T, "b4": m.b4},
+        "records": [{"name": r.name, "fraction": r.fraction,
+                     "final_attitude_error_deg": float(_deg(r.final_attitude_error)),
+                     "final_joint_error_deg": float(_deg(r.final_joint_error))} for r in recs],
+    }
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        from .figures import sensitivity_figure
+
+        png = out / "sensitivity.png"
+        fig = sensitivity_figure(recs, title_extra=f"T = {m.T:g} s, b4 = {m.b4:g}")
+        fig.savefig(png, dpi=130)
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    except OSError as e:
+        raise _Fail(f"cannot write to {out}: {e.strerror or e}", EXIT_RUNTIME) from None
+    if as_json:
+        doc["files"] = [str(png)]
+        print(json.dumps(doc, indent=1))
+        return EXIT_OK
+    f3 = lambda a: "(" + ", ".join(f"{x:g}" for x in a) + ")"  # noqa: E731
+    print(f"ffplan {_core.__version__} - sensitivity of the feed-forward torques, {title}")
+    print(f"  plan: theta {f3(_deg(m.theta_in))} -> {f3(_deg(m.theta_fin))} deg, T = {m.T:g} s, b4 = {m.b4:g}")
+    print("  true parameter = planning value x (1 + error); CVODE forward simulation (Eq. 1 + Eq. 3)")
+    names = list(dict.fromkeys(r.name for r in recs))
+    fracs = list(dict.fromkeys(r.fraction for r in recs))
+    table = {(r.name, r.fraction): r for r in recs}
+    head = "  param  " + "".join(f"{100 * f:>+10.0f}%" for f in fracs)
+    for label, key in (("final attitude error |theta0(T) - theta0_fin|, deg", "final_attitude_error"),
+                       ("final joint error max_j |q_j(T) - q_j_fin|, deg", "final_joint_error")):
+        print(f"  {label}:")
+        print(head)
+        for n in names:
+            print(f"  {n:<7}" + "".join(f"{_deg(getattr(table[(n, f)], key)):>11.4g}" for f in fracs))
+    print(f"  wrote 1 file to {out}/:")
+    print(f"    {png.name}")
+    return EXIT_OK
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse's convention)
         self.print_usage(sys.stderr)
@@ -191,6 +548,56 @@ def _samples(text: str) -> int:
     if n < 2 or n > 1_000_000:
         raise argparse.ArgumentTypeError(f"must be in 2..1000000, got {n}")
     return n
+
+
+def _degree(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if n < 4 or n > 11:
+        raise argparse.ArgumentTypeError(f"the degree of u(w) must be in 4..11, got {n}")
+    return n
+
+
+def _number(opt: str):
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if math.isnan(x):
+            raise argparse.ArgumentTypeError("must be a number, got nan")
+        return x
+
+    parse.__name__ = opt
+    return parse
+
+
+def _positive(opt: str):
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not (math.isfinite(x) and x > 0):
+            raise argparse.ArgumentTypeError(f"must be finite and > 0, got {text}")
+        return x
+
+    parse.__name__ = opt
+    return parse
+
+
+def _reach_bounds(args):
+    if args.b4_unbounded:
+        if args.b4_min is not None or args.b4_max is not None:
+            raise _Fail("--b4-unbounded cannot be combined with --b4-min or --b4-max", EXIT_USAGE)
+        return None
+    lo = _PAPER_B4_BOUNDS[0] if args.b4_min is None else args.b4_min
+    hi = _PAPER_B4_BOUNDS[1] if args.b4_max is None else args.b4_max
+    if not lo < hi:
+        raise _Fail(f"the b4 bounds must satisfy --b4-min < --b4-max, got {lo:g} and {hi:g}", EXIT_USAGE)
+    return (lo, hi)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -225,6 +632,40 @@ def build_parser() -> argparse.ArgumentParser:
                         epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     pp.add_argument("--config", metavar="FILE.toml", type=Path, required=True, help="the maneuver file")
     outputs(pp)
+    rp = sub.add_parser("reach", help="exact reachable final attitudes and b4 ranges, and a map of them",
+                        description=_wrap("For the start and the goal joint angles of a maneuver (default: the "
+                        "paper's example), print the exact interval of reachable final spacecraft attitudes "
+                        "theta0_fin (Eq. 27 with h of Eq. 31 on the whole path) for each degree of u(w), with the "
+                        "constraint active at each end and the physical bound of one segment, and the exact b4 "
+                        "interval of the goal's theta0_fin; draw the feasible (theta0_fin, b4) of the quartic "
+                        "(reach_map.png, reach_map.csv)."),
+                        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    rp.add_argument("--config", metavar="FILE.toml", type=Path, help="maneuver file (default: the paper's example)")
+    rp.add_argument("--degree", metavar="N", type=_degree, nargs="+", default=[4],
+                    help="degrees of u(w), 4 (the paper's Eq. 28) to 11 (default: 4), e.g. --degree 4 5 7")
+    rp.add_argument("--b4-min", metavar="X", type=_number("--b4-min"), default=None,
+                    help="lower bound on b4 (default: -100, the paper's scan range)")
+    rp.add_argument("--b4-max", metavar="Y", type=_number("--b4-max"), default=None,
+                    help="upper bound on b4 (default: 100)")
+    rp.add_argument("--b4-unbounded", action="store_true", help="no bound on b4")
+    rp.add_argument("--theta0-step-deg", metavar="S", type=_positive("--theta0-step-deg"), default=0.25,
+                    help="theta0_fin step of the map grid, deg (default: 0.25)")
+    rp.add_argument("--b4-step", metavar="S", type=_positive("--b4-step"), default=None,
+                    help="b4 step of the map grid (default: 1/400 of the b4 range shown)")
+    rp.add_argument("--out", metavar="DIR", type=Path, default=Path("ffplan-out"),
+                    help="output folder (default: ./ffplan-out)")
+    rp.add_argument("--json", action="store_true", help="print machine-readable JSON instead of text")
+
+    sp = sub.add_parser("sensitivity", help="final errors of the feed-forward plan under parameter errors",
+                        description=_wrap("Plan the maneuver (default: the paper's example), apply its feed-forward "
+                        "torques (Eq. 1) to systems whose m0, I0, m2 or I2 differ by +-1 %, +-5 %, +-10 % from the "
+                        "planning values, integrate with CVODE (Eq. 1 + Eq. 3), and print the final attitude and "
+                        "joint errors (deg); sensitivity.png plots them."),
+                        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sp.add_argument("--config", metavar="FILE.toml", type=Path, help="maneuver file (default: the paper's example)")
+    sp.add_argument("--out", metavar="DIR", type=Path, default=Path("ffplan-out"),
+                    help="output folder (default: ./ffplan-out)")
+    sp.add_argument("--json", action="store_true", help="print machine-readable JSON instead of text")
     sub.add_parser("config-example", help="print the example maneuver file (redirect it to a .toml to start from)",
                    description="Print the shipped maneuver file of the paper's example.")
     return ap
@@ -240,6 +681,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "config-example":
             sys.stdout.write(example_config_text())
             return EXIT_OK
+        if args.command == "reach":
+            bounds = _reach_bounds(args)
+            m, title = _maneuver(args)
+            degrees = list(dict.fromkeys(args.degree))
+            return run_reach(m, args.out, degrees=degrees, bounds=bounds, theta0_step_deg=args.theta0_step_deg,
+                             b4_step=args.b4_step, as_json=args.json, title=title)
+        if args.command == "sensitivity":
+            m, title = _maneuver(args)
+            return run_sensitivity(m, args.out, as_json=args.json, title=title)
         if args.command == "example":
             m = paper_example()
             title = "paper example (Section IV, Table 1)"

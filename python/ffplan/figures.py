@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-__all__ = ["body_positions", "spacecraft_half_side", "plot_all", "FIGURES"]
+__all__ = ["body_positions", "spacecraft_half_side", "plot_all", "FIGURES", "reach_map_figure", "sensitivity_figure"]
 
 #: file name -> what it reproduces
 FIGURES = {
@@ -266,3 +266,135 @@ def plot_all(params, plan, traj, out_dir, gif=True, dpi=120) -> list[Path]:
         write_gif(params, traj, plan, out / "motion.gif")
         written.append(out / "motion.gif")
     return written
+
+
+# ---- reachability map (ffplan reach) -----------------------------------------------------------
+
+_C_FEAS, _C_LO, _C_HI, _C_BOUND = "#c6dbef", "#08519c", "#a50f15", "0.35"
+_DEGREE_COLORS = ["#08519c", "#238b45", "#d94801", "#6a51a3", "#b15928", "#1b9e77", "#e7298a", "#666666"]
+
+
+def reach_map_figure(theta0_deg, b4_axis, feasible, fine_deg, curve_lo, curve_hi, *, bounds, bound_deg, reach,
+                     goal_deg, goal_b4, goal_iv, joints_deg, start_deg=None):
+    """Feasible (theta0_fin, b4) pairs of the quartic u(w) (Eq. 27 with h of Eq. 31), on a grid, with the exact
+    b4-interval boundary over a fine theta0_fin grid, the b4 bounds, the single-segment physical bound and,
+    above, the reachable theta0_fin interval of each degree. Angles in degrees (plot only)."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    fig, (ax_i, ax) = plt.subplots(2, 1, figsize=(11.5, 7.2), sharex=True, gridspec_kw={"height_ratios": [1, 4.2]})
+    # --- top: the reachable intervals
+    rows = [("one-segment bound", bound_deg, _C_BOUND)]
+    for k, (d, r) in enumerate(sorted(reach.items())):
+        if r is not None:
+            rows.append((f"degree {d}", (_deg(r.lo), _deg(r.hi)), _DEGREE_COLORS[k % len(_DEGREE_COLORS)]))
+        else:
+            rows.append((f"degree {d}: none", None, _DEGREE_COLORS[k % len(_DEGREE_COLORS)]))
+    for y, (label, iv, color) in enumerate(rows):
+        if iv is not None:
+            ax_i.plot(iv, [y, y], color=color, lw=5, solid_capstyle="butt")
+            ax_i.plot(iv, [y, y], "|", color="k", ms=10, mew=1.2)
+    ax_i.set_yticks(range(len(rows)))
+    ax_i.set_yticklabels([r[0] for r in rows], fontsize=8.5)
+    ax_i.set_ylim(len(rows) - 0.4, -0.6)
+    ax_i.axvline(goal_deg, color=_C_GOAL, lw=1.0, ls="--")
+    ax_i.grid(True, axis="x", lw=0.3, alpha=0.6)
+    ax_i.set_title("reachable " + r"$\theta_0^{fin}$" + " (exact; $b_4$ within its bounds)", fontsize=9.5, loc="left")
+
+    # --- bottom: the map
+    x0, x1 = theta0_deg[0], theta0_deg[-1]
+    dx = (x1 - x0) / max(1, len(theta0_deg) - 1)
+    db = (b4_axis[-1] - b4_axis[0]) / max(1, len(b4_axis) - 1)
+    ax.imshow(feasible.astype(float), origin="lower", aspect="auto", interpolation="nearest",
+              extent=(x0 - dx / 2, x1 + dx / 2, b4_axis[0] - db / 2, b4_axis[-1] + db / 2),
+              cmap=ListedColormap(["white", _C_FEAS]), vmin=0, vmax=1, zorder=0)
+    ax.plot(fine_deg, curve_lo, color=_C_LO, lw=1.6, zorder=3)
+    ax.plot(fine_deg, curve_hi, color=_C_HI, lw=1.6, zorder=3)
+    if bounds is not None:
+        for bb in bounds:
+            if np.isfinite(bb):
+                ax.axhline(bb, color="k", lw=1.0, ls="--", zorder=2)
+    for xb in bound_deg:
+        ax.axvline(xb, color=_C_BOUND, lw=1.0, ls=":", zorder=2)
+    r4 = reach.get(4)
+    if r4 is not None:
+        ax.plot([_deg(r4.at_lo.theta0), _deg(r4.at_hi.theta0)], [r4.at_lo.b4, r4.at_hi.b4], "D", color="k", ms=6,
+                mfc="#ffd92f", zorder=5)
+        for end in (r4.at_lo, r4.at_hi):
+            ax.annotate(f"{_deg(end.theta0):.2f}°", (_deg(end.theta0), end.b4), textcoords="offset points",
+                        xytext=(7, -14), ha="left", fontsize=8.5,
+                        bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8), zorder=7)
+    ax.axvline(goal_deg, color=_C_GOAL, lw=1.0, ls="--", zorder=2)
+    if goal_iv is not None:
+        ax.plot([goal_deg, goal_deg], [goal_iv.lo, goal_iv.hi], color=_C_GOAL, lw=3.5, zorder=4,
+                solid_capstyle="butt")
+    ax.plot([goal_deg], [goal_b4], "*", color=_C_GOAL, ms=14, mec="k", mew=0.6, zorder=6)
+    ax.set_xlim(x0 - dx / 2, x1 + dx / 2)
+    ax.set_ylim(b4_axis[0] - db / 2, b4_axis[-1] + db / 2)
+    ax.set_xlabel(r"final spacecraft attitude $\theta_0^{fin}$ (deg)")
+    ax.set_ylabel(r"free coefficient $b_4$ of $u(w)$ (Eq. 28)")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    handles = [Patch(facecolor=_C_FEAS, edgecolor="0.6", label=r"feasible: $|h(w)| < 1$ on the path (grid)"),
+               Line2D([], [], color=_C_LO, lw=1.6, label=r"exact lower limit of $b_4$"),
+               Line2D([], [], color=_C_HI, lw=1.6, label=r"exact upper limit of $b_4$"),
+               Line2D([], [], color="k", lw=1.0, ls="--", label=r"$b_4$ bounds"),
+               Line2D([], [], color=_C_BOUND, lw=1.0, ls=":", label="one-segment physical bound"),
+               Line2D([], [], color="k", marker="D", mfc="#ffd92f", ls="none", label="ends of the reachable interval"),
+               Line2D([], [], color=_C_GOAL, lw=3.5, label=r"goal $\theta_0^{fin}$: feasible $b_4$"),
+               Line2D([], [], color=_C_GOAL, marker="*", mec="k", ms=12, ls="none", label=r"goal and its $b_4$")]
+    if bounds is None:
+        handles.pop(3)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8.5, frameon=False,
+              borderaxespad=0.0)
+    start = "" if start_deg is None else (r"start $\theta$ = (" + ", ".join(f"{x:g}" for x in start_deg) + ")°, ")
+    fig.suptitle("Reachable final attitudes of the quartic planner (Eqs. 27-31): " + start + "goal "
+                 + r"$\theta_1$" + f" = {joints_deg[0]:g}°, " + r"$\theta_2$" + f" = {joints_deg[1]:g}°",
+                 fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    return fig
+
+
+# ---- sensitivity (ffplan sensitivity) ------------------------------------------------------------
+
+_PARAM_LABELS = {"m0": r"$m_0$ (spacecraft mass)", "I0": r"$I_0$ (spacecraft inertia)",
+                 "m1": r"$m_1$ (upper-arm mass)", "I1": r"$I_1$ (upper-arm inertia)",
+                 "m2": r"$m_2$ (forearm mass)", "I2": r"$I_2$ (forearm inertia)"}
+
+
+def sensitivity_figure(records, title_extra=""):
+    """Final attitude and joint errors (deg) of a feed-forward plan vs the relative error of one parameter,
+    one line per parameter (records from ffplan.sensitivity). Log y when the errors span decades."""
+    names = list(dict.fromkeys(r.name for r in records))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
+    panels = (("final_attitude_error", r"final attitude error $|\theta_0(T) - \theta_0^{fin}|$ (deg)"),
+              ("final_joint_error", r"final joint error $\max_j |q_j(T) - q_j^{fin}|$ (deg)"))
+    markers = ["o", "s", "^", "v", "D", "P", "X", "h"]
+    for ax, (key, ylabel) in zip(axes, panels):
+        vals = np.array([_deg(getattr(r, key)) for r in records])
+        pos = vals[vals > 0]
+        log = pos.size > 0 and pos.max() / max(pos.min(), 1e-300) > 100
+        for k, n in enumerate(names):
+            rs = sorted((r for r in records if r.name == n), key=lambda r: r.fraction)
+            x = [100 * r.fraction for r in rs]
+            y = [_deg(getattr(r, key)) for r in rs]
+            if log:
+                y = [max(v, 1e-12) for v in y]
+            ax.plot(x, y, marker=markers[k % len(markers)], lw=1.6, ms=5, label=_PARAM_LABELS.get(n, n))
+        if log:
+            ax.set_yscale("log")
+        ax.axvline(0, color="0.3", lw=0.6)
+        ax.set_xlabel("parameter error (true / planning value - 1), %")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which="both" if log else "major", lw=0.3, alpha=0.6)
+        if key == "final_attitude_error" and log:
+            ax.text(0.5, 0.5, "with the arm on the spacecraft CM, $I_0\\,\\ddot\\theta_0 = -\\tau_1$:\n"
+                    "only $I_0$ changes $\\theta_0(T)$; the other errors are at the\nintegration tolerance "
+                    "(CVODE, rtol $10^{-10}$)", transform=ax.transAxes, ha="center", va="center", fontsize=8.5,
+                    color="0.25", bbox=dict(boxstyle="round,pad=0.3", fc="white", ec="0.7"))
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(names), fontsize=9, frameon=False)
+    fig.suptitle("Sensitivity of the feed-forward plan to model errors (CVODE forward simulation, Eq. 1 + Eq. 3)"
+                 + (f", {title_extra}" if title_extra else ""), fontsize=11)
+    fig.tight_layout(rect=(0, 0.07, 1, 0.95))
+    return fig

@@ -11,7 +11,10 @@
 //   5. transform    (transform.hpp)   cm_coefficients, transform_forward, transform_inverse
 //   6. planner      (planner.hpp)     Plan, Peaks, Trajectory, plan
 //   7. verify       (verify.hpp)      AttitudeCheck, verify_attitude
-//   8. (reachability.hpp: to be added by the lead; see bind_reachability below)
+//   8. reachability (reachability.hpp)  ActiveConstraint, Interval, ReachEnd, Reachability, AffineH,
+//                                       affine_h, b4_interval, reachable_attitudes, max_margin_b4,
+//                                       max_margin_shape
+//   9. simulate     (simulate.hpp)    Simulation, simulate
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -23,6 +26,8 @@
 #include <vector>
 
 #include <ffplan/ffplan.hpp>
+#include <ffplan/reachability.hpp>
+#include <ffplan/simulate.hpp>
 #include <ffplan/verify.hpp>
 
 namespace py = pybind11;
@@ -119,6 +124,13 @@ Rows as_rows(py::handle obj, const char* name, int k) {
     r.n = r.a.shape(0);
   } else {
     throw py::value_error(std::string(name) + " must have shape " + expected + "; got shape " + shape_str(r.a));
+  }
+  // No NaN in, no NaN out: every value must be finite.
+  for (py::ssize_t i = 0; i < r.n * k; ++i) {
+    if (!std::isfinite(r.a.data()[i])) {
+      const std::string where = r.single ? "" : " (row " + std::to_string(i / k) + ")";
+      raise_core(g_ffplan_error, ErrorCode::AngleNotFinite, std::string(name) + " must be finite" + where);
+    }
   }
   return r;
 }
@@ -521,30 +533,74 @@ Trajectory sample_plan(const PlanD& pl, py::object t_obj) {
   return Trajectory{tt, th, thd, thdd, q, qd, qdd, tau, u, v, w, h};
 }
 
+// The HOutOfRange message of plan() with where h leaves [-1, 1]; PlanningError for every core failure.
+[[noreturn]] void raise_planning(const ffplan::Result<PlanD>& r) {
+  std::string msg = r.message();
+  if (r.code() == ErrorCode::HOutOfRange) {
+    const auto& hr = r.value.h_range;
+    const double deg = 180.0 / ffplan::pi<double>();
+    msg += "; on this path h ranges over [" + fmt(hr.min, "%.6g") + ", " + fmt(hr.max, "%.6g") +
+           "] (min at w = theta1 = " + fmt(hr.arg_min * deg, "%.4g") + " deg, max at w = theta1 = " +
+           fmt(hr.arg_max * deg, "%.4g") + " deg), but Eq. 27 needs -1 < h < 1";
+  }
+  raise_core(g_planning_error, r.code(), msg);
+}
+
+constexpr int kMinDegree = 4, kMaxDegree = 3 + ffplan::kMaxShape;  // u(w) of degree 4 (Eq. 28) .. 11
+
+int degree_arg(py::handle obj) {
+  if (py::isinstance<py::bool_>(obj) || !PyIndex_Check(obj.ptr()))
+    throw py::value_error("degree must be an integer between " + std::to_string(kMinDegree) + " and " +
+                          std::to_string(kMaxDegree) + "; got " + std::string(py::str(py::type::of(obj).attr("__name__"))));
+  int overflow = 0;
+  const long d = PyLong_AsLongAndOverflow(py::reinterpret_steal<py::object>(PyNumber_Index(obj.ptr())).ptr(), &overflow);
+  if (overflow) throw py::value_error("degree (of u(w), Eq. 28) must be between 4 and 11; got a huge integer");
+  if (d < kMinDegree || d > kMaxDegree)
+    throw py::value_error("degree (of u(w), Eq. 28) must be between " + std::to_string(kMinDegree) + " and " +
+                          std::to_string(kMaxDegree) + "; got " + std::to_string(d));
+  return static_cast<int>(d);
+}
+
+// b4=1.0 as one object, so that plan() can tell an explicit b4 from the default when `shape` is given.
+PyObject* g_b4_default = nullptr;
+
 PlanD plan_or_raise(const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object T_obj,
-                    py::object b4_obj) {
+                    py::object b4_obj, py::object degree_obj, py::object shape_obj) {
   const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
   const V3 th_fin = vec3_arg(theta_fin_obj, "theta_fin");
   const double T = scalar_arg(T_obj, "T");
-  const double b4 = scalar_arg(b4_obj, "b4");
-  const auto r = ffplan::plan(p, th_in, th_fin, T, b4);  // Eqs. 28-31
-  if (!r) {
-    std::string msg = r.message();
-    if (r.code() == ErrorCode::HOutOfRange) {
-      const auto& hr = r.value.h_range;
-      const double deg = 180.0 / ffplan::pi<double>();
-      msg += "; on this path h ranges over [" + fmt(hr.min, "%.6f") + ", " + fmt(hr.max, "%.6f") +
-             "] (min at w = theta1 = " + fmt(hr.arg_min * deg, "%.4g") + " deg, max at w = theta1 = " +
-             fmt(hr.arg_max * deg, "%.4g") + " deg), but Eq. 27 needs -1 < h < 1";
+  const int degree = degree_arg(degree_obj);
+  const int n_shape = degree - 3;
+  ffplan::Result<PlanD> r;
+  if (!shape_obj.is_none()) {
+    DArray a = as_float_array(shape_obj, "shape", "(degree - 3,)");
+    if (a.ndim() != 1 || a.shape(0) != n_shape)
+      throw py::value_error("shape must have shape (degree - 3,) = (" + std::to_string(n_shape) + ",) for degree " +
+                            std::to_string(degree) + " (shape[0] is b4); got shape " + shape_str(a));
+    if (b4_obj.is_none())
+      throw py::value_error("b4=None (choose the coefficients by maximum margin) and shape cannot both be given");
+    if (!b4_obj.is(py::handle(g_b4_default)) && scalar_arg(b4_obj, "b4") != a.data()[0])
+      throw py::value_error("b4 = " + fmt(scalar_arg(b4_obj, "b4")) + " disagrees with shape[0] = " + fmt(a.data()[0]) +
+                            ": shape[0] is b4; give one of them");
+    r = ffplan::plan_with_shape(p, th_in, th_fin, T, a.data(), n_shape);  // Eqs. 28-31, degree 3 + n_shape
+  } else if (b4_obj.is_none()) {
+    r = ffplan::plan_max_margin(p, th_in, th_fin, T, degree);  // free coefficients by maximum margin
+  } else {
+    const double b4 = scalar_arg(b4_obj, "b4");
+    if (degree == 4) {
+      r = ffplan::plan(p, th_in, th_fin, T, b4);  // Eqs. 28-31
+    } else {
+      double e[ffplan::kMaxShape] = {b4};
+      r = ffplan::plan_with_shape(p, th_in, th_fin, T, e, n_shape);  // (b4, 0, ..., 0)
     }
-    raise_core(g_planning_error, r.code(), msg);
   }
+  if (!r) raise_planning(r);
   return r.value;
 }
 
 std::string plan_repr(const PlanD& pl) {
   std::string s = "Plan(T=" + fmt(pl.T) + ", theta_in=" + tuple_str(pl.theta_in) + ", theta_fin=" + tuple_str(pl.theta_fin) +
-                  ", b4=" + fmt(pl.b4()) + ", h=[" + fmt(pl.h_range.min, "%.6f") + ", " + fmt(pl.h_range.max, "%.6f") +
+                  ", b4=" + fmt(pl.b4()) + ", h=[" + fmt(pl.h_range.min, "%.6g") + ", " + fmt(pl.h_range.max, "%.6g") +
                   "], branch=" + std::to_string(pl.branch.sign) + ")";
   return s;
 }
@@ -598,9 +654,13 @@ void bind_planner(py::module_& m) {
                     "rest-to-rest law w = f(t) (Eq. 17a), u = sum b_i w^i (Eq. 28) meets the end conditions (Eq. 30),\n"
                     "v = -du/dw, and the angles follow from the inverse transform (Eq. 26). Made by ffplan.plan().")
       .def_property_readonly("b", [](const PlanD& p) { return to_numpy(p.b.c, p.b.n); },
-                             "coefficients b_0..b_4 of u(w) = sum b_i w^i (Eq. 28; b_0..b_3 from Eq. 30, b_4 free), w in rad")
+                             "coefficients b_0..b_n of u(w) = sum b_i w^i (Eq. 28; n = degree, degree + 1 entries;\n"
+                             "b_0..b_3 from Eq. 30), w in rad")
+      .def_property_readonly("shape", [](const PlanD& p) { return to_numpy(p.shape, p.n_shape); },
+                             "the free coefficients e_0..e_{degree-4} (degree - 3 entries; e_0 = b_4 of Eq. 28): u(w) is\n"
+                             "the cubic Hermite solution of Eq. 30 plus (w - w_in)^2 (w - w_fin)^2 sum_k e_k (w - w_mid)^k")
       .def_property_readonly("b4", &PlanD::b4, "the free coefficient b_4 of Eq. 28")
-      .def_property_readonly("degree", &PlanD::degree, "degree of u(w) (4 for the paper's Eq. 28)")
+      .def_property_readonly("degree", &PlanD::degree, "degree of u(w) (4 for the paper's Eq. 28; up to 11)")
       .def_property_readonly("T", [](const PlanD& p) { return p.T; }, "duration, s")
       .def_property_readonly("theta_in", [](const PlanD& p) { return to_numpy(p.theta_in); }, "start angles, rad (3,)")
       .def_property_readonly("theta_fin", [](const PlanD& p) { return to_numpy(p.theta_fin); }, "goal angles, rad (3,)")
@@ -633,11 +693,21 @@ void bind_planner(py::module_& m) {
            "Returns a Trajectory.")
       .def("__repr__", &plan_repr);
 
-  m.def("plan", &plan_or_raise, "params"_a, "theta_in"_a, "theta_fin"_a, "T"_a, "b4"_a = 1.0,
+  g_b4_default = py::float_(1.0).release().ptr();
+  m.def("plan", &plan_or_raise, "params"_a, "theta_in"_a, "theta_fin"_a, "T"_a,
+        py::arg_v("b4", py::reinterpret_borrow<py::object>(g_b4_default), "1.0"), "degree"_a = 4,
+        "shape"_a = py::none(),
         "Plans the rest-to-rest maneuver from theta_in to theta_fin (absolute angles, rad) in T seconds with the\n"
-        "quartic u(w) of Eq. 28 (free coefficient b4), for the arm mounted on the spacecraft CM (r0 = 0).\n"
+        "polynomial u(w) of Eq. 28 (free coefficient b4), for the arm mounted on the spacecraft CM (r0 = 0).\n"
         "Feasibility |h(w)| < 1 on the whole path (Eq. 27) is decided exactly (Eqs. 31-33).\n"
-        "Raises PlanningError (a ValueError; .code is an ErrorCode) when the goal cannot be planned.");
+        "degree: of u(w), 4 (the paper's quartic) to 11; degree - 3 free coefficients, the first being b4.\n"
+        "b4=None: choose the free coefficients by maximum margin: for degree 4 the b4 maximising min_w (1 - |h(w)|);\n"
+        "for degree > 4 the largest weighted band |h| <= 1 - (1 - t) 4 s (1 - s) (s = (w - w_in) / (w_fin - w_in)),\n"
+        "which the fixed end values never limit, so plan.margin may then be below the quartic's best.\n"
+        "shape: all degree - 3 free coefficients (shape[0] is b4; the rest multiply (w - w_mid)^k bumps);\n"
+        "with b4 given, degree > 4 and no shape, the coefficients are (b4, 0, ..., 0).\n"
+        "Raises PlanningError (a ValueError; .code is an ErrorCode) when the goal cannot be planned (HOutOfRange\n"
+        "for the given coefficients, Unreachable when no coefficients exist); ValueError for bad arguments.");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -684,9 +754,312 @@ void bind_verify(py::module_& m) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// 8. reachability (reachability.hpp): not bound yet. Add `void bind_reachability(py::module_&)` here,
-//    call it from PYBIND11_MODULE below, and list the new names in python/ffplan/_core.pyi.
+// 8. reachability (reachability.hpp): CM mount, exact (no grid scan)
 // ---------------------------------------------------------------------------------------------
+using ActiveD = ffplan::ActiveConstraint<double>;
+using IntervalD = ffplan::Interval<double>;
+using ReachEndD = ffplan::ReachEnd<double>;
+using ReachD = ffplan::Reachability<double>;
+using AffineHD = ffplan::AffineH<double>;
+using BoundsD = ffplan::B4Bounds<double>;
+
+// None -> unbounded; otherwise a pair (lo, hi) of real numbers (+-inf allowed); order checked by the core.
+BoundsD bounds_arg(py::handle obj, const char* name = "b4_bounds") {
+  if (obj.is_none()) return BoundsD::unbounded();
+  const std::string expected = "(2,) (a pair (lo, hi); None for no bound)";
+  DArray a = as_float_array(obj, name, expected);
+  if (a.ndim() != 1 || a.shape(0) != 2)
+    throw py::value_error(std::string(name) + " must be None or a pair (lo, hi) of real numbers; got shape " + shape_str(a));
+  return BoundsD{a.data()[0], a.data()[1]};
+}
+
+bool is_h_kind(ffplan::Active k) { return k == ffplan::Active::HUpper || k == ffplan::Active::HLower; }
+
+std::string active_repr(const ActiveD& a) {
+  std::string s = std::string("ActiveConstraint(kind='") + ffplan::to_string(a.kind) + "'";
+  if (is_h_kind(a.kind)) s += ", w=" + fmt(a.w, "%.10g");
+  return s + ")";
+}
+
+py::array_t<double> poly_numpy(const ffplan::PlanPoly<double>& p) { return to_numpy(p.c, p.n); }
+
+void bind_reachability(py::module_& m) {
+  py::class_<ActiveD>(m, "ActiveConstraint",
+                      "A constraint that limits an interval end: kind 'h=+1' (arm stretched, theta2 - theta1 = 0) or\n"
+                      "'h=-1' (arm folded, theta2 - theta1 = pi) at the path point w (Eq. 27 with equality), or\n"
+                      "'b4_min' / 'b4_max' (the bound on b4 given); 'none' where no constraint was identified.")
+      .def_property_readonly("kind", [](const ActiveD& a) { return std::string(ffplan::to_string(a.kind)); },
+                             "'h=+1', 'h=-1', 'b4_min', 'b4_max' or 'none'")
+      .def_property_readonly("w", [](const ActiveD& a) { return is_h_kind(a.kind) ? a.w : std::nan(""); },
+                             "w = theta1 (rad) where h = +-1 is reached; nan for the b4 bounds")
+      .def("__repr__", &active_repr);
+
+  py::class_<IntervalD>(m, "Interval",
+                        "An open interval (lo, hi) of feasible b4 (Eqs. 27, 31) with the constraint active at each end.")
+      .def_readonly("lo", &IntervalD::lo, "lower limit (not itself feasible: the set is open)")
+      .def_readonly("hi", &IntervalD::hi, "upper limit")
+      .def_readonly("at_lo", &IntervalD::at_lo, "the ActiveConstraint at lo")
+      .def_readonly("at_hi", &IntervalD::at_hi, "the ActiveConstraint at hi")
+      .def("contains", [](const IntervalD& i, double x) { return i.contains(x); }, "x"_a,
+           "lo < x < hi")
+      .def("__repr__", [](const IntervalD& i) {
+        return "Interval(lo=" + fmt(i.lo, "%.10g") + ", hi=" + fmt(i.hi, "%.10g") + ", at_lo=" + active_repr(i.at_lo) +
+               ", at_hi=" + active_repr(i.at_hi) + ")";
+      });
+
+  py::class_<ReachEndD>(m, "ReachEnd",
+                        "One end of the reachable attitude interval: the attitude, a b4 that (just) reaches it, and the\n"
+                        "two constraints that meet there (lower and upper end of the b4 window).")
+      .def_readonly("theta0", &ReachEndD::theta0, "theta0_fin at this end, rad")
+      .def_readonly("b4", &ReachEndD::b4, "b4 (the first free coefficient for degree > 4) that reaches it")
+      .def_readonly("lower", &ReachEndD::lower, "ActiveConstraint bounding b4 from below")
+      .def_readonly("upper", &ReachEndD::upper, "ActiveConstraint bounding b4 from above")
+      .def("__repr__", [](const ReachEndD& e) {
+        return "ReachEnd(theta0=" + fmt(e.theta0, "%.10g") + ", b4=" + fmt(e.b4, "%.10g") + ", lower=" +
+               active_repr(e.lower) + ", upper=" + active_repr(e.upper) + ")";
+      });
+
+  py::class_<ReachD>(m, "Reachability",
+                     "The reachable final attitudes theta0_fin of one maneuver (open interval (lo, hi), rad) for given\n"
+                     "start and final joint angles, and the single-segment physical bound (bound_lo, bound_hi).")
+      .def_readonly("lo", &ReachD::lo, "smallest reachable theta0_fin (limit), rad")
+      .def_readonly("hi", &ReachD::hi, "largest reachable theta0_fin (limit), rad")
+      .def_readonly("at_lo", &ReachD::at_lo, "ReachEnd at lo")
+      .def_readonly("at_hi", &ReachD::at_hi, "ReachEnd at hi")
+      .def_readonly("bound_lo", &ReachD::bound_lo,
+                    "physical bound of any single monotone segment in w (any degree of u(w)): u_fin - u_in =\n"
+                    "-int v dw with |h| < 1 in Eq. 31; lower end, rad")
+      .def_readonly("bound_hi", &ReachD::bound_hi, "upper end of the physical bound, rad")
+      .def("__repr__", [](const ReachD& r) {
+        return "Reachability(lo=" + fmt(r.lo, "%.10g") + ", hi=" + fmt(r.hi, "%.10g") + ", bound_lo=" +
+               fmt(r.bound_lo, "%.10g") + ", bound_hi=" + fmt(r.bound_hi, "%.10g") + ")";
+      });
+
+  py::class_<AffineHD>(m, "AffineH",
+                       "h(s) of Eq. 31 as an affine function of (theta0_fin, b4) for fixed start and final joint angles:\n"
+                       "h(s) = h0(s) + hx(s) theta0_fin + hb(s) b4, s = (w - w_in) / (w_fin - w_in) in [0, 1].\n"
+                       "Polynomials as coefficient arrays in increasing powers of s.")
+      .def_property_readonly("h0", [](const AffineHD& a) { return poly_numpy(a.h0); }, "h with theta0_fin = 0, b4 = 0")
+      .def_property_readonly("hx", [](const AffineHD& a) { return poly_numpy(a.hx); }, "d h / d theta0_fin, 1/rad")
+      .def_property_readonly("hb", [](const AffineHD& a) { return poly_numpy(a.hb); }, "d h / d b4")
+      .def_readonly("w_in", &AffineHD::w_in, "w = theta1 at the start, rad (Eq. 25c)")
+      .def_readonly("w_fin", &AffineHD::w_fin, "w at the goal, rad")
+      .def_readonly("u_in", &AffineHD::u_in, "u at the start (Eq. 25a)")
+      .def_readonly("u_fin0", &AffineHD::u_fin0, "u at the goal with theta0_fin = 0 (u_fin = alpha0 theta0_fin + u_fin0)")
+      .def_property_readonly("alpha", [](const AffineHD& a) {
+        const double x[4] = {a.alpha.alpha0, a.alpha.alpha1, a.alpha.alpha2, a.alpha.alpha3};
+        return to_numpy(x, 4); }, "alpha0..alpha3 of Eq. 22, kg m^2")
+      .def("__call__",
+           [](const AffineHD& a, py::object s_obj, double theta0_fin, double b4) -> py::object {
+             const Values s = as_values(s_obj, "s");
+             auto eval = [&](py::ssize_t i) {
+               const double x = s.at(i);
+               return a.h0(x) + a.hx(x) * theta0_fin + a.hb(x) * b4;
+             };
+             if (s.single) return py::float_(eval(0));
+             py::array_t<double> out(s.n);
+             for (py::ssize_t i = 0; i < s.n; ++i) out.mutable_data()[i] = eval(i);
+             return std::move(out);
+           },
+           "s"_a, "theta0_fin"_a, "b4"_a, "h(s) (Eq. 31) at s (scalar or (N,)) for the given theta0_fin (rad) and b4");
+
+  m.def(
+      "affine_h",
+      [](const Params& p, py::object theta_in_obj, py::object t1_obj, py::object t2_obj) {
+        const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
+        const double t1 = scalar_arg(t1_obj, "theta1_fin"), t2 = scalar_arg(t2_obj, "theta2_fin");
+        return value_or_raise(ffplan::affine_h(p, th_in, t1, t2));  // Eqs. 25, 30, 31
+      },
+      "params"_a, "theta_in"_a, "theta1_fin"_a, "theta2_fin"_a,
+      "h(s) of Eq. 31 as an affine function of theta0_fin and b4 (Eq. 30 solved for the quartic of Eq. 28),\n"
+      "for start angles theta_in (rad) and final joint angles theta1_fin, theta2_fin (rad). Returns an AffineH.\n"
+      "Raises FfplanError for the planner's input errors (MountNotAtCM, JointDoesNotMove, ...).");
+
+  m.def(
+      "b4_interval",
+      [](const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object bounds_obj) -> py::object {
+        const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
+        const V3 th_fin = vec3_arg(theta_fin_obj, "theta_fin");
+        const BoundsD b = bounds_arg(bounds_obj);
+        const IntervalD iv = value_or_raise(ffplan::b4_interval(p, th_in, th_fin, b));  // Eqs. 27, 31
+        if (iv.empty) return py::none();
+        return py::cast(iv);
+      },
+      "params"_a, "theta_in"_a, "theta_fin"_a, "b4_bounds"_a = py::none(),
+      "The open interval of b4 for which the quartic u(w) of Eq. 28 keeps |h(w)| < 1 (Eq. 27, h of Eq. 31) on\n"
+      "the whole path for this goal, decided exactly (h is affine in b4; the ends are extremes of rational\n"
+      "functions, from polynomial roots). b4_bounds: None (unbounded) or (lo, hi). Returns an Interval, or None\n"
+      "when no b4 works. Raises FfplanError (BoundsInvalid, MountNotAtCM, JointDoesNotMove, ...).");
+
+  m.def(
+      "reachable_attitudes",
+      [](const Params& p, py::object theta_in_obj, py::object t1_obj, py::object t2_obj, py::object bounds_obj,
+         py::object degree_obj) -> py::object {
+        const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
+        const double t1 = scalar_arg(t1_obj, "theta1_fin"), t2 = scalar_arg(t2_obj, "theta2_fin");
+        const BoundsD b = bounds_arg(bounds_obj);
+        const int degree = degree_arg(degree_obj);
+        ffplan::Result<ReachD> r;
+        {
+          py::gil_scoped_release release;
+          r = ffplan::reachable_attitudes_degree(p, th_in, t1, t2, degree, b);
+        }
+        const ReachD& R = value_or_raise(r);
+        if (R.empty) return py::none();
+        return py::cast(R);
+      },
+      "params"_a, "theta_in"_a, "theta1_fin"_a, "theta2_fin"_a, "b4_bounds"_a = py::make_tuple(-100.0, 100.0),
+      "degree"_a = 4,
+      "The interval of final spacecraft attitudes theta0_fin (rad) reachable from theta_in (rad) with final\n"
+      "joint angles theta1_fin, theta2_fin (rad) by a plan with u(w) of the given degree (4: the paper's Eq. 28;\n"
+      "up to 11), |h(w)| < 1 on the whole path (Eq. 27, h of Eq. 31) and b4 within b4_bounds (default (-100, 100), the\n"
+      "scan range of Section IV; None: unbounded). Exact: for degree 4 by bisection on the concave width of the\n"
+      "b4 interval, for higher degrees by a semi-infinite LP (exchange method). Returns a Reachability (with\n"
+      "the active constraints at each end and the single-segment physical bound), or None when empty.\n"
+      "Raises FfplanError (BoundsInvalid, MountNotAtCM, JointDoesNotMove, SolverFailure, ...).");
+
+  m.def(
+      "max_margin_b4",
+      [](const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object bounds_obj) {
+        const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
+        const V3 th_fin = vec3_arg(theta_fin_obj, "theta_fin");
+        const BoundsD b = bounds_arg(bounds_obj);
+        const auto r = ffplan::max_margin_b4(p, th_in, th_fin, b);
+        if (!r) raise_core(g_planning_error, r.code(), r.message());
+        return py::make_tuple(r.value.b4, r.value.margin);
+      },
+      "params"_a, "theta_in"_a, "theta_fin"_a, "b4_bounds"_a = py::none(),
+      "The b4 of the quartic u(w) (Eq. 28) that maximises the margin min_w (1 - |h(w)|) (Eqs. 27, 31) for this\n"
+      "goal, within b4_bounds (None: unbounded). Returns (b4, margin). Raises PlanningError (Unreachable when\n"
+      "no b4 keeps |h| < 1; the planner's input errors otherwise).");
+
+  m.def(
+      "max_margin_shape",
+      [](const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object degree_obj,
+         py::object bounds_obj) {
+        const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
+        const V3 th_fin = vec3_arg(theta_fin_obj, "theta_fin");
+        const int degree = degree_arg(degree_obj);
+        const BoundsD b = bounds_arg(bounds_obj);
+        ffplan::Result<ffplan::ShapeChoice<double>> r;
+        {
+          py::gil_scoped_release release;
+          r = ffplan::max_margin_shape(p, th_in, th_fin, degree, b);
+        }
+        if (!r) raise_core(g_planning_error, r.code(), r.message());
+        return py::make_tuple(to_numpy(r.value.e, r.value.n_shape), r.value.margin);
+      },
+      "params"_a, "theta_in"_a, "theta_fin"_a, "degree"_a = 5, "b4_bounds"_a = py::none(),
+      "The degree - 3 free coefficients of u(w) (Eq. 28 raised to the given degree, 4..11; shape[0] is b4) that\n"
+      "maximise the margin (Eqs. 27, 31), b4 within b4_bounds: for degree 4 min_w (1 - |h(w)|); above, the weighted\n"
+      "band |h| <= 1 - (1 - t) 4 s (1 - s) of an exchange-method LP. Returns (shape, margin) with the plain margin\n"
+      "min_w (1 - |h(w)|) of that shape; pass shape to plan(..., degree=degree, shape=shape). Raises PlanningError (Unreachable, SolverFailure, ...).");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 9. simulate (simulate.hpp): forward simulation of the feed-forward torques (ffplan::verify)
+// ---------------------------------------------------------------------------------------------
+/// What simulate() returns: numpy arrays and the error summary.
+struct SimulationPy {
+  py::object t, theta, theta_full, theta_plan, tau, cm_full;
+  double max_tracking_error = 0, final_attitude_error = 0, max_tracking_error_full = 0,
+         final_attitude_error_full = 0, max_model_difference = 0, max_cm_drift = 0;
+  long steps = 0, steps_full = 0;
+};
+
+template <int K>
+py::array_t<double> rows_numpy(const std::vector<Eigen::Matrix<double, K, 1>>& x) {
+  py::array_t<double> out(std::vector<py::ssize_t>{static_cast<py::ssize_t>(x.size()), K});
+  double* o = out.mutable_data();
+  for (size_t i = 0; i < x.size(); ++i)
+    for (int j = 0; j < K; ++j) o[K * i + j] = x[i](j);
+  return out;
+}
+
+bool same_params(const Params& a, const Params& b) { return a.m == b.m && a.I == b.I && a.l == b.l && a.r == b.r; }
+
+void bind_simulate(py::module_& m) {
+  using S = SimulationPy;
+  py::class_<S>(m, "Simulation",
+                "A forward simulation of a plan's feed-forward torques (Eq. 1) by CVODE, from rest at theta_in, with\n"
+                "the reduced model (Eq. 1 + Eq. 3) and the full three-body model. Arrays over the N output times.")
+      .def_readonly("t", &S::t, "times, s (N,)")
+      .def_readonly("theta", &S::theta, "absolute angles of the reduced model (Eq. 1 + Eq. 3), rad (N, 3)")
+      .def_readonly("theta_full", &S::theta_full,
+                    "absolute angles of the full three-body model (from body positions, no Appendix A), rad (N, 3);\n"
+                    "shape (0, 3) with full_model=False")
+      .def_readonly("theta_plan", &S::theta_plan, "the plan's angles at the same times (Eq. 26), rad (N, 3)")
+      .def_readonly("tau", &S::tau, "the applied feed-forward torques tau_1, tau_2 (Eq. 1, planning model), N m (N, 2)")
+      .def_readonly("cm_full", &S::cm_full, "system CM of the full model, m (N, 2) (stays at the origin)")
+      .def_readonly("max_tracking_error", &S::max_tracking_error,
+                    "max over t of max_j |q_j(sim) - q_j(plan)| (reduced model), rad")
+      .def_readonly("final_attitude_error", &S::final_attitude_error, "|theta0(T) - theta0_fin| (reduced model), rad")
+      .def_readonly("max_tracking_error_full", &S::max_tracking_error_full, "the same for the full model, rad (nan if not run)")
+      .def_readonly("final_attitude_error_full", &S::final_attitude_error_full, "full model, rad (nan if not run)")
+      .def_readonly("max_model_difference", &S::max_model_difference,
+                    "max |theta(reduced) - theta(full)|_inf, rad (nan if the full model was not run)")
+      .def_readonly("max_cm_drift", &S::max_cm_drift, "max |system CM| of the full model, m (nan if not run)")
+      .def_readonly("steps", &S::steps, "CVODE steps, reduced model")
+      .def_readonly("steps_full", &S::steps_full, "CVODE steps, full model (0 if not run)")
+      .def("__repr__", [](const S& s) {
+        return "Simulation(" + std::to_string(py::array(s.t).size()) + " samples, max_tracking_error=" +
+               fmt(s.max_tracking_error, "%.3e") + ", final_attitude_error=" + fmt(s.final_attitude_error, "%.3e") +
+               ", max_model_difference=" + fmt(s.max_model_difference, "%.3e") + ")";
+      });
+
+  m.def(
+      "simulate",
+      [](const Params& p, const PlanD& pl, py::object true_obj, double rtol, double atol, int n_out, bool full_model,
+         long max_steps) {
+        if (!same_params(p, pl.params))
+          throw py::value_error(
+              "params must be the SystemParams the plan was made for (plan.params): the feed-forward torques are the "
+              "plan's; pass the simulated system as true_params");
+        if (!true_obj.is_none() && !py::isinstance<Params>(true_obj))
+          throw py::type_error("true_params must be a SystemParams or None; got " +
+                               std::string(py::str(py::type::of(true_obj).attr("__name__"))));
+        const Params tp = true_obj.is_none() ? p : true_obj.cast<Params>();
+        if (n_out < 2) throw py::value_error("n_out must be >= 2; got " + std::to_string(n_out));
+        if (max_steps < 1) throw py::value_error("max_steps must be >= 1; got " + std::to_string(max_steps));
+        ffplan::SimOptions opt;
+        opt.rtol = rtol;
+        opt.atol = atol;
+        opt.n_out = n_out;
+        opt.full_model = full_model;
+        opt.max_steps = max_steps;
+        ffplan::Result<ffplan::Simulation> r;
+        {
+          py::gil_scoped_release release;
+          r = ffplan::simulate(pl, tp, opt);
+        }
+        const ffplan::Simulation& sim = value_or_raise(r);
+        const double nan = std::nan("");
+        SimulationPy out;
+        out.t = to_numpy(sim.t.data(), static_cast<py::ssize_t>(sim.t.size()));
+        out.theta = rows_numpy<3>(sim.theta);
+        out.theta_full = rows_numpy<3>(sim.theta_full);
+        out.theta_plan = rows_numpy<3>(sim.theta_plan);
+        out.tau = rows_numpy<2>(sim.tau);
+        out.cm_full = rows_numpy<2>(sim.cm_full);
+        out.max_tracking_error = sim.max_tracking_error;
+        out.final_attitude_error = sim.final_attitude_error;
+        out.max_tracking_error_full = full_model ? sim.max_tracking_error_full : nan;
+        out.final_attitude_error_full = full_model ? sim.final_attitude_error_full : nan;
+        out.max_model_difference = full_model ? sim.max_model_difference : nan;
+        out.max_cm_drift = full_model ? sim.max_cm_drift : nan;
+        out.steps = sim.steps;
+        out.steps_full = sim.steps_full;
+        return out;
+      },
+      "params"_a, "plan"_a, "true_params"_a = py::none(), "rtol"_a = 1e-10, "atol"_a = 1e-12, "n_out"_a = 501,
+      "full_model"_a = true, "max_steps"_a = 500000,
+      "Forward simulation: applies the plan's feed-forward joint torques (Eq. 1, computed with params =\n"
+      "plan.params) from rest at theta_in to the system true_params (None: params; differ for sensitivity\n"
+      "studies) and integrates with SUNDIALS CVODE the reduced dynamics H(q) q_ddot + C q_dot = tau (Eq. 1,\n"
+      "App. A) with theta0 from zero momentum (Eq. 3), and, if full_model, the full three-body equations of\n"
+      "motion written from the bodies' positions. n_out uniform output times on [0, T]. Returns a Simulation.\n"
+      "Raises ValueError (params not the plan's, n_out < 2) or FfplanError (ToleranceInvalid, SolverFailure).");
+}
 
 }  // namespace
 
@@ -726,4 +1099,6 @@ PYBIND11_MODULE(_core, m) {
   bind_transform(m);
   bind_planner(m);
   bind_verify(m);
+  bind_reachability(m);
+  bind_simulate(m);
 }

@@ -204,3 +204,172 @@ def test_unwritable_output_folder(tmp_path):
     (tmp_path / "file").write_text("x")
     res = run_cli(["example", "--out", "file/sub", "--no-gif"], cwd=tmp_path)
     assert_clean_failure(res, 1, "cannot write to file/sub")
+
+
+# ---- reach, sensitivity, and the reachability lines of example ---------------------------------
+
+
+def assert_png(path, min_w=600, min_h=400):
+    from PIL import Image
+
+    data = path.read_bytes()
+    assert data[:8] == PNG_MAGIC and len(data) > 10_000, path
+    with Image.open(path) as im:
+        assert im.size[0] >= min_w and im.size[1] >= min_h
+        px = np.asarray(im.convert("RGB").resize((120, 80))).reshape(-1, 3)
+        assert len(np.unique(px, axis=0)) > 20
+
+
+def test_example_prints_the_exact_reachable_interval(example_run):
+    import ffplan
+
+    _, res = example_run
+    p = ffplan.SystemParams.paper_example()
+    R = ffplan.reachable_attitudes(p, np.array([10, 40, 45]) * DEG, 60 * DEG, 70 * DEG, b4_bounds=(-100, 100))
+    iv = ffplan.b4_interval(p, np.array([10, 40, 45]) * DEG, np.array([-45, 60, 70]) * DEG)
+    line = [ln for ln in res.stdout.splitlines() if "exact reachable theta0_fin" in ln]
+    assert len(line) == 1 and f"({np.rad2deg(R.lo):.3f}, {np.rad2deg(R.hi):.3f}) deg" in line[0]
+    assert f"({np.rad2deg(R.bound_lo):.3f}, {np.rad2deg(R.bound_hi):.3f}) deg" in line[0]
+    line = [ln for ln in res.stdout.splitlines() if "exact feasible b4 for theta0_fin = -45 deg" in ln]
+    assert len(line) == 1 and f"({iv.lo:.3f}, {iv.hi:.3f})" in line[0] and "b4 = 1 is inside" in line[0]
+
+
+@pytest.fixture(scope="module")
+def reach_run(tmp_path_factory):
+    cwd = tmp_path_factory.mktemp("reach")
+    res = run_cli(["reach", "--degree", "4", "5", "--json"], cwd=cwd, console_script=True)
+    return cwd, res
+
+
+def test_reach_json_and_files(reach_run):
+    import ffplan
+
+    cwd, res = reach_run
+    assert res.returncode == 0, res.stderr
+    assert "Traceback" not in res.stderr
+    doc = json.loads(res.stdout)
+    p = ffplan.SystemParams.paper_example()
+    th_in = np.array([10, 40, 45]) * DEG
+    for entry, degree in zip(doc["reachable"], (4, 5)):
+        R = ffplan.reachable_attitudes(p, th_in, 60 * DEG, 70 * DEG, degree=degree)
+        assert entry["degree"] == degree and not entry["empty"]
+        assert entry["lo_deg"] == pytest.approx(np.rad2deg(R.lo), abs=1e-9)
+        assert entry["hi_deg"] == pytest.approx(np.rad2deg(R.hi), abs=1e-9)
+        assert entry["at_hi"]["lower"]["kind"] in ("h=+1", "h=-1")
+    assert doc["reachable"][1]["width_deg"] > doc["reachable"][0]["width_deg"]
+    pb = doc["physical_bound_deg"]
+    assert pb[0] < doc["reachable"][1]["lo_deg"] < doc["reachable"][1]["hi_deg"] < pb[1]
+    assert doc["input"]["b4_bounds"] == [-100.0, 100.0]
+    assert doc["goal_b4_interval"]["at_lo"]["kind"] == "b4_min"  # (-109, 110) is cut by the bounds
+    assert doc["goal_b4_interval_unbounded"]["lo"] == pytest.approx(
+        ffplan.b4_interval(p, th_in, np.array([-45, 60, 70]) * DEG).lo, abs=1e-12)
+    out = cwd / "ffplan-out"
+    assert {Path(f).name for f in doc["files"]} == {"reach_map.png", "reach_map.csv"}
+    assert_png(out / "reach_map.png")
+    with open(out / "reach_map.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["theta0_deg", "b4", "feasible"]
+    body = np.array(rows[1:], dtype=float)
+    n_x, n_b = doc["map"]["theta0_deg"][2], doc["map"]["b4"][2]
+    assert body.shape == (n_x * n_b, 3) and set(np.unique(body[:, 2])) == {0.0, 1.0}
+    # every feasible grid point lies inside the exact interval of its column, and inside the b4 bounds
+    feas = body[body[:, 2] == 1]
+    assert np.all(np.abs(feas[:, 1]) < 100)
+    assert feas[:, 0].min() >= doc["reachable"][0]["lo_deg"] - 1e-9 and feas[:, 0].max() <= doc["reachable"][0]["hi_deg"]
+    for x in feas[:: max(1, len(feas) // 7), 0]:
+        iv = ffplan.b4_interval(p, th_in, np.array([x * DEG, 60 * DEG, 70 * DEG]), (-100, 100))
+        col = feas[feas[:, 0] == x, 1]
+        assert iv.lo < col.min() and col.max() < iv.hi
+
+
+def test_reach_text_with_config_and_unbounded(tmp_path):
+    cfg = tmp_path / "m.toml"
+    cfg.write_text(GOOD_TOML)
+    res = run_cli(["reach", "--config", "m.toml", "--b4-unbounded", "--theta0-step-deg", "1", "--b4-step", "5",
+                   "--out", "r"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert res.stderr == ""  # fast: no progress bar
+    out = res.stdout
+    for word in ("physical bound of one segment", "degree  4: theta0_fin in (", "low end:", "high end:",
+                 "goal theta0_fin = -45 deg", "b4 unbounded", "reach_map.png", "reach_map.csv"):
+        assert word in out, word
+    assert (tmp_path / "r" / "reach_map.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    "args,code,needle",
+    [
+        (["--b4-unbounded", "--b4-min", "-5"], 2, "--b4-unbounded cannot be combined"),
+        (["--b4-min", "5", "--b4-max", "1"], 2, "--b4-min < --b4-max"),
+        (["--b4-min", "nan"], 2, "--b4-min"),
+        (["--degree", "3"], 2, "4..11"),
+        (["--degree", "five"], 2, "--degree"),
+        (["--theta0-step-deg", "0"], 2, "--theta0-step-deg"),
+        (["--theta0-step-deg", "1e-9"], 2, "at most 20001"),
+        (["--b4-step", "-1"], 2, "--b4-step"),
+        (["--config", "nope.toml"], 2, "cannot read nope.toml"),
+    ],
+)
+def test_reach_bad_usage(tmp_path, args, code, needle):
+    res = run_cli(["reach", *args], cwd=tmp_path)
+    assert res.returncode == code, (res.stdout, res.stderr)
+    assert "Traceback" not in res.stderr and res.stderr.strip().splitlines()[-1].startswith("error: ")
+    assert needle in res.stderr
+    assert not (tmp_path / "ffplan-out").exists()
+
+
+def test_reach_unplannable_joints_exit_3(tmp_path):
+    cfg = tmp_path / "still.toml"
+    cfg.write_text(edit("theta_deg = [-45.0, 60.0, 70.0]", "theta_deg = [-45.0, 40.0, 70.0]"))
+    res = run_cli(["reach", "--config", "still.toml"], cwd=tmp_path)
+    assert_clean_failure(res, 3, "still.toml", "JointDoesNotMove")
+    cfg.write_text(edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]"))
+    res = run_cli(["sensitivity", "--config", "still.toml"], cwd=tmp_path)
+    assert_clean_failure(res, 3, "MountNotAtCM")
+
+
+def test_sensitivity_command(tmp_path):
+    res = run_cli(["sensitivity", "--out", "s"], cwd=tmp_path, console_script=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stderr == ""
+    lines = res.stdout.splitlines()
+    for name in ("m0", "I0", "m2", "I2"):
+        assert sum(ln.split()[0] == name for ln in lines if ln.strip()) == 2, name  # one row in each table
+    assert "-10%" in res.stdout and "+10%" in res.stdout and "final joint error" in res.stdout
+    # the I0 row of the attitude table: |theta0_fin - theta0_in| e / (1 + e) in degrees (I0 theta0_ddot = -tau_1)
+    i0 = [ln for ln in lines if ln.split() and ln.split()[0] == "I0"][0].split()[1:]
+    expect = [55 * abs(e) / (1 + e) for e in (-0.1, -0.05, -0.01, 0.01, 0.05, 0.1)]
+    np.testing.assert_allclose([float(x) for x in i0], expect, rtol=1e-3)
+    assert_png(tmp_path / "s" / "sensitivity.png")
+    res = run_cli(["sensitivity", "--json", "--out", "s"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert len(doc["records"]) == 24 and doc["records"][6]["name"] == "I0"
+    assert doc["records"][6]["final_attitude_error_deg"] == pytest.approx(55 * 0.1 / 0.9, rel=1e-6)
+
+
+def test_progress_bar():
+    import io
+
+    from ffplan.cli import Progress
+
+    s = io.StringIO()
+    p = Progress(10, "sweep", delay=0.0, stream=s)
+    for i in range(11):
+        p.update(i)
+    p.close()
+    text = s.getvalue()
+    assert "sweep [" in text and "100%" in text and text.endswith("\n")
+    quiet = io.StringIO()
+    p = Progress(10, "sweep", delay=60.0, stream=quiet)
+    p.update(5)
+    p.close()
+    assert quiet.getvalue() == ""
+
+
+def test_help_lists_the_new_commands(tmp_path):
+    res = run_cli(["--help"], cwd=tmp_path)
+    assert res.returncode == 0 and "reach" in res.stdout and "sensitivity" in res.stdout
+    res = run_cli(["reach", "--help"], cwd=tmp_path)
+    for opt in ("--degree", "--b4-min", "--b4-max", "--b4-unbounded", "--theta0-step-deg", "--b4-step", "--json"):
+        assert opt in res.stdout, opt

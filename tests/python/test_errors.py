@@ -185,3 +185,150 @@ def test_error_code_enum():
     assert names[0] == "Ok" and "HOutOfRange" in names and "SolverFailure" in names
     assert all(c.value == c.name for c in ffplan.ErrorCode)
     assert issubclass(ffplan.PlanningError, ffplan.FfplanError) and issubclass(ffplan.FfplanError, ValueError)
+
+
+# ---- reachability, max-margin planning, simulation -------------------------------------------
+
+J1, J2 = THETA_FIN[1], THETA_FIN[2]
+
+
+@pytest.mark.parametrize(
+    "bounds,exc,text",
+    [
+        ((5.0, 1.0), ffplan.FfplanError, "b4 bounds must satisfy lo < hi"),
+        ((1.0, 1.0), ffplan.FfplanError, "b4 bounds must satisfy lo < hi"),
+        ((math.nan, 1.0), ffplan.FfplanError, "b4 bounds must satisfy lo < hi"),
+        ((1.0, 2.0, 3.0), ValueError, "b4_bounds must be None or a pair (lo, hi) of real numbers; got shape (3,)"),
+        (5.0, ValueError, "b4_bounds must be None or a pair (lo, hi) of real numbers; got shape ()"),
+        ("ab", ValueError, "b4_bounds must be a real number array"),
+    ],
+)
+def test_bad_b4_bounds(params, bounds, exc, text):
+    calls = [
+        lambda: ffplan.reachable_attitudes(params, THETA_IN, J1, J2, b4_bounds=bounds),
+        lambda: ffplan.reachable_attitudes(params, THETA_IN, J1, J2, b4_bounds=bounds, degree=6),
+        lambda: ffplan.b4_interval(params, THETA_IN, THETA_FIN, b4_bounds=bounds),
+        lambda: ffplan.max_margin_b4(params, THETA_IN, THETA_FIN, b4_bounds=bounds),
+        lambda: ffplan.max_margin_shape(params, THETA_IN, THETA_FIN, 5, b4_bounds=bounds),
+    ]
+    for call in calls:
+        with pytest.raises(exc) as ei:
+            call()
+        assert text in str(ei.value)
+        if exc is ffplan.FfplanError:
+            assert ei.value.code == "BoundsInvalid"
+
+
+@pytest.mark.parametrize("degree,text", [(3, "got 3"), (12, "got 12"), (4.5, "got float"), (True, "got bool"),
+                                         ("5", "got str"), (10**30, "huge")])
+def test_degree_out_of_range(params, degree, text):
+    calls = [
+        lambda: ffplan.reachable_attitudes(params, THETA_IN, J1, J2, degree=degree),
+        lambda: ffplan.plan(params, THETA_IN, THETA_FIN, T, degree=degree),
+        lambda: ffplan.plan(params, THETA_IN, THETA_FIN, T, b4=None, degree=degree),
+        lambda: ffplan.max_margin_shape(params, THETA_IN, THETA_FIN, degree),
+    ]
+    for call in calls:
+        with pytest.raises(ValueError, match="^degree") as ei:
+            call()
+        assert text in str(ei.value) and not isinstance(ei.value, ffplan.FfplanError)
+    assert ffplan.plan(params, THETA_IN, THETA_FIN, T, degree=np.int64(5)).degree == 5  # numpy integers are fine
+
+
+def test_reachability_input_errors(params):
+    with pytest.raises(ValueError, match=r"^theta_in must have shape \(3,\)"):
+        ffplan.reachable_attitudes(params, THETA_IN[:2], J1, J2)
+    with pytest.raises(ValueError, match=r"^theta1_fin must be a real number \(a scalar\)"):
+        ffplan.reachable_attitudes(params, THETA_IN, [J1, J1], J2)
+    with pytest.raises(ValueError, match=r"^theta_fin must have shape \(3,\)"):
+        ffplan.b4_interval(params, THETA_IN, [J1, J2])
+    with pytest.raises(ffplan.FfplanError) as ei:
+        ffplan.reachable_attitudes(params, THETA_IN, THETA_IN[1], J2)
+    assert ei.value.code == "JointDoesNotMove"
+    with pytest.raises(ffplan.FfplanError) as ei:
+        ffplan.b4_interval(params, THETA_IN, [math.nan, J1, J2])
+    assert ei.value.code == "AngleNotFinite"
+    off_cm = ffplan.SystemParams(**with_field("r", 0, 0.5))
+    for call in (lambda: ffplan.reachable_attitudes(off_cm, THETA_IN, J1, J2),
+                 lambda: ffplan.b4_interval(off_cm, THETA_IN, THETA_FIN),
+                 lambda: ffplan.affine_h(off_cm, THETA_IN, J1, J2)):
+        with pytest.raises(ffplan.FfplanError) as ei:
+            call()
+        assert ei.value.code == "MountNotAtCM"
+    with pytest.raises(ffplan.PlanningError) as ei:
+        ffplan.max_margin_b4(off_cm, THETA_IN, THETA_FIN)
+    assert ei.value.code == "MountNotAtCM"
+
+
+def test_unreachable_goal(params):
+    far = np.array([-100 * DEG, J1, J2])
+    assert ffplan.b4_interval(params, THETA_IN, far) is None
+    with pytest.raises(ffplan.PlanningError) as ei:
+        ffplan.max_margin_b4(params, THETA_IN, far)
+    assert ei.value.code == "Unreachable" and "Eq. 27" in str(ei.value)
+    for degree in (4, 5, 9):
+        with pytest.raises(ffplan.PlanningError) as ei:
+            ffplan.plan(params, THETA_IN, far, T, b4=None, degree=degree)
+        assert ei.value.code == "Unreachable"
+    with pytest.raises(ffplan.PlanningError) as ei:
+        ffplan.max_margin_shape(params, THETA_IN, far, 6)
+    assert ei.value.code == "Unreachable"
+    # the planner's own input errors come first, as for plan(b4=...)
+    with pytest.raises(ffplan.PlanningError) as ei:
+        ffplan.plan(params, THETA_IN, THETA_FIN, 0.0, b4=None, degree=6)
+    assert ei.value.code == "DurationInvalid"
+    with pytest.raises(ffplan.PlanningError) as ei:
+        ffplan.plan(params, THETA_IN, far, T, b4=1.0, degree=5)
+    assert ei.value.code == "HOutOfRange" and "h ranges over [" in str(ei.value)
+
+
+def test_plan_shape_errors(params):
+    with pytest.raises(ValueError, match=r"^shape must have shape \(degree - 3,\) = \(2,\) for degree 5"):
+        ffplan.plan(params, THETA_IN, THETA_FIN, T, degree=5, shape=[1.0])
+    with pytest.raises(ValueError, match=r"^shape must have shape \(degree - 3,\) = \(1,\) for degree 4"):
+        ffplan.plan(params, THETA_IN, THETA_FIN, T, shape=[1.0, 2.0])
+    with pytest.raises(ValueError, match=r"^shape must have shape"):
+        ffplan.plan(params, THETA_IN, THETA_FIN, T, degree=5, shape=[[1.0, 2.0]])
+    with pytest.raises(ValueError, match=r"^shape must be a real number array"):
+        ffplan.plan(params, THETA_IN, THETA_FIN, T, degree=5, shape=["a", "b"])
+    with pytest.raises(ValueError, match=r"^b4=None .* and shape cannot both be given"):
+        ffplan.plan(params, THETA_IN, THETA_FIN, T, b4=None, degree=5, shape=[1.0, 0.0])
+    with pytest.raises(ValueError, match=r"^b4 = 2 disagrees with shape\[0\] = 1"):
+        ffplan.plan(params, THETA_IN, THETA_FIN, T, b4=2.0, degree=5, shape=[1.0, 0.0])
+    with pytest.raises(ffplan.PlanningError) as ei:
+        ffplan.plan(params, THETA_IN, THETA_FIN, T, degree=5, shape=[1.0, math.inf])
+    assert ei.value.code == "ShapeNotFinite"
+    with pytest.raises(ValueError, match=r"^b4 must be a real number"):
+        ffplan.plan(params, THETA_IN, THETA_FIN, T, b4="x", degree=5)
+
+
+def test_simulate_errors(params, paper_plan):
+    other = ffplan.SystemParams(**with_field("m", 0, 41.0))
+    with pytest.raises(ValueError, match=r"^params must be the SystemParams the plan was made for"):
+        ffplan.simulate(other, paper_plan)
+    with pytest.raises(ValueError, match=r"^n_out must be >= 2; got 1"):
+        ffplan.simulate(params, paper_plan, n_out=1)
+    with pytest.raises(ValueError, match=r"^max_steps must be >= 1"):
+        ffplan.simulate(params, paper_plan, max_steps=0)
+    with pytest.raises(TypeError, match=r"^true_params must be a SystemParams or None; got str"):
+        ffplan.simulate(params, paper_plan, true_params="params")
+    for kw in (dict(rtol=0.0), dict(atol=-1.0), dict(rtol=math.nan)):
+        with pytest.raises(ffplan.FfplanError) as ei:
+            ffplan.simulate(params, paper_plan, **kw)
+        assert ei.value.code == "ToleranceInvalid"
+    with pytest.raises(ffplan.FfplanError) as ei:
+        ffplan.simulate(params, paper_plan, rtol=1e-12, atol=1e-14, max_steps=3)
+    assert ei.value.code == "SolverFailure"
+
+
+def test_sensitivity_errors(params, paper_plan):
+    with pytest.raises(ValueError, match=r"^names: unknown parameter 'x0'"):
+        ffplan.sensitivity(params, paper_plan, names=["x0"])
+    with pytest.raises(ValueError, match=r"^names must be a sequence of parameter names"):
+        ffplan.sensitivity(params, paper_plan, names="m0")
+    with pytest.raises(ValueError, match=r"^fractions must be finite and > -1"):
+        ffplan.sensitivity(params, paper_plan, fractions=[-1.5])
+    with pytest.raises(ValueError, match=r"^fractions must be finite and > -1"):
+        ffplan.sensitivity(params, paper_plan, fractions=[math.nan])
+    with pytest.raises(ValueError, match=r"^fractions must be real numbers"):
+        ffplan.sensitivity(params, paper_plan, fractions=["5%"])

@@ -68,7 +68,11 @@ def test_module_names_match_the_stub():
     runtime = public(n for n in dir(_core) if not inspect.ismodule(getattr(_core, n)))
     assert runtime - stub == set(), "in the module but not in the stub"
     assert stub - runtime == set(), "in the stub but not in the module"
-    assert set(ffplan.__all__) == runtime
+    assert set(ffplan.__all__) == runtime | PYTHON_ONLY
+
+
+# Re-exported from pure-Python modules (ffplan.analysis), not from _core.
+PYTHON_ONLY = {"SensitivityRecord", "sensitivity"}
 
 
 def test_function_signatures_match():
@@ -132,6 +136,13 @@ def test_class_members_match():
         ("transform_inverse", "Eq. 26"),
         ("plan", "Eq. 28"),
         ("verify_attitude", "Eq. 4"),
+        ("affine_h", "Eq. 31"),
+        ("b4_interval", "Eq. 31"),
+        ("reachable_attitudes", "Eq. 31"),
+        ("max_margin_b4", "Eq. 28"),
+        ("max_margin_shape", "Eq. 28"),
+        ("simulate", "Eq. 1"),
+        ("sensitivity", "Eq. 1"),
     ],
 )
 def test_docstrings_cite_the_paper(name, eq):
