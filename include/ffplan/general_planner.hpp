@@ -1044,4 +1044,11 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
   return make_result(R);
 }
 
+/// evaluate() for a GeneralPlan (either method), so that generic code (verify_attitude, simulate)
+/// serves every mount point.
+template <class Scalar>
+Result<PlanState<Scalar>> evaluate(const GeneralPlan<Scalar>& pl, Scalar t) {
+  return evaluate_general(pl, t);
+}
+
 }  // namespace ffplan

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -143,8 +144,10 @@ Result<OdeStats> integrate_system(Fn fn, const Eigen::Matrix<double, N, 1>& y0, 
 }
 
 /// Eq. 4 integrated by CVODE along the plan's theta_1(t), theta_2(t); compared with its theta_0(t).
-template <class Scalar>
-Result<AttitudeCheck> verify_attitude(const Plan<Scalar>& pl, const VerifyOptions& opt = VerifyOptions{}) {
+/// PlanT: Plan<S> (CM mount) or GeneralPlan<S> (any mount point; include general_planner.hpp).
+template <class PlanT>
+Result<AttitudeCheck> verify_attitude(const PlanT& pl, const VerifyOptions& opt = VerifyOptions{}) {
+  using Scalar = typename std::decay<decltype(pl.T)>::type;
   const InertiaConstants<double> k = inertia_constants(pl.params.template cast<double>());
   using V1 = Eigen::Matrix<double, 1, 1>;
   auto rhs = [&](double t, const V1& y, V1& dy) {
