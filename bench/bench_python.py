@@ -190,11 +190,34 @@ def main():
             f"(exact ({R.lo / DEG:.3f}, {R.hi / DEG:.3f}) deg, grid [{lo:.1f}, {hi:.1f}] deg)")
 
     try:
-        import pinocchio as pin  # noqa: F401
-        from pinocchio_model import rnea_torques  # provided by tests only; no benchmark without it
-    except Exception:
-        print("torques vs Pinocchio RNEA: skipped (pin or the shared model builder not importable)")
+        import sys
+        from pathlib import Path
 
+        import pinocchio as pin
+
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "python"))
+        from pinocchio_model import build_model, free_floating_motion
+    except ImportError:
+        print("torques vs Pinocchio RNEA: skipped (pin is not installed)")
+        return
+    model, data = build_model(P)
+    n = 200
+    q, qd, qdd = ours.q[::5][:n], ours.q_dot[::5][:n], ours.q_ddot[::5][:n]
+    rot = np.column_stack([ours.theta[::5][:n, 0], q])
+
+    def pin_torques():
+        out = np.empty((len(q), 2))
+        for i in range(len(q)):
+            qq, v, a = free_floating_motion(model, data, rot[i], qd[i], qdd[i])
+            out[i] = pin.rnea(model, data, qq, v, a)[3:]
+        return out
+
+    tp = pin_torques()
+    tf = ffplan.joint_torques(P, q, qd, qdd)
+    t_pin = median_time(pin_torques, reps=5)
+    t_ff = median_time(lambda: ffplan.joint_torques(P, q, qd, qdd))
+    row(f"ffplan.joint_torques ({n} states, Eq. 1)", t_ff, "Pinocchio RNEA + free-floating base", t_pin,
+        f"(agree to {np.abs(tp - tf).max():.1e} N m)")
 
 if __name__ == "__main__":
     main()
