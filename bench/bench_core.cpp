@@ -85,6 +85,22 @@ int main() {
   const double t_naive_plan = median_time(naive_plan);
   row("plan() with exact feasibility", t_plan, "dense LU of Eq. 30 + quadratic roots", t_naive_plan,
       "(goal: < 1 us)");
+  {  // the cost of each step of plan(), so that the slowest is visible
+    const auto c = cm_coefficients(p).value;
+    const Plan<double> pl0 = plan(p, a, g, T, 1.0).value;
+    const double b4 = 1.0;
+    const double t_val = median_time([&] { g_sink = g_sink + double(p.validate().ok()); });
+    const double t_coef = median_time([&] { g_sink = g_sink + cm_coefficients(p).value.alpha3; });
+    const double t_fwd = median_time([&] { g_sink = g_sink + cm_forward(c, a)(0) + cm_forward(c, g)(0); });
+    const double t_herm = median_time([&] {
+      g_sink = g_sink + detail::g_in_s(pl0.u_in, pl0.u_fin, pl0.v_in, pl0.v_fin, pl0.w_fin - pl0.w_in, &b4, 1).c[3];
+    });
+    const double t_range = median_time([&] { g_sink = g_sink + range_on(pl0.h_s, 0.0, 1.0).min; });
+    const double t_mono = median_time([&] { g_sink = g_sink + pl0.g_s.compose_affine(-pl0.w_in / 0.35, 1 / 0.35).c[2]; });
+    std::printf("    steps: validate %.0f ns, cm_coefficients (incl. validate) %.0f ns, 2 x cm_forward %.0f ns, "
+                "Eq. 30 Hermite form %.0f ns, exact h range %.0f ns, b_i in powers of w %.0f ns\n",
+                t_val * 1e9, t_coef * 1e9, t_fwd * 1e9, t_herm * 1e9, t_range * 1e9, t_mono * 1e9);
+  }
 
   // 2. Evaluating theta, theta_dot, theta_ddot and tau at 1000 times vs central differences of
   //    the analytic angles (what one does without the chain rule).
