@@ -5,6 +5,10 @@ for Free-floating Space Robots": a spacecraft (body 0) carrying a 2-link arm (bo
 zero angular momentum (Eq. 4), the CM-mount transform (Eqs. 25-27), the polynomial planner
 (Eqs. 28-31) with its exact reachable attitudes and b4 ranges, and independent SUNDIALS CVODE checks:
 of the attitude (Eq. 4) and a forward simulation of the feed-forward torques (Eq. 1).
+The same names serve an arm mounted anywhere on the spacecraft (r0 > 0): the corrected Eq. 19
+transform (u = sum e_k theta_k, v = |Z|^2, w = arg Z; docs/general_mount.md), plan() returning a
+GeneralPlan (analytic, or the numeric planner when the analytic one refuses), and the general
+reachability and b4 intervals; the functions dispatch on r0.
 
 All physics is computed in C++ (``ffplan._core``); this package converts, formats and plots.
 Units: radians, seconds, SI. Degrees appear only in the command line (``ffplan --help``) and
@@ -21,6 +25,8 @@ Example::
     R = ffplan.reachable_attitudes(p, d([10, 40, 45]), d(60), d(70))  # R.lo, R.hi: theta0_fin, rad
     best = ffplan.plan(p, d([10, 40, 45]), d([-45, 60, 70]), T=10.0, b4=None)  # maximum margin
     sim = ffplan.simulate(p, pl)                                # sim.max_tracking_error, rad
+    po = ffplan.SystemParams(p.m, p.I, p.l, [0.5, 0.5, 0.5])    # arm mounted 0.5 m from the CM
+    gp = ffplan.plan(po, d([10, 40, 45]), d([-45, 60, 70]), T=10.0)  # gp.method: 'numeric' (fallback)
 """
 from ._core import (
     ActiveConstraint,
@@ -28,6 +34,11 @@ from ._core import (
     AttitudeCheck,
     ErrorCode,
     FfplanError,
+    GeneralB4Interval,
+    GeneralLimit,
+    GeneralPlan,
+    GeneralReachInterval,
+    GeneralReachability,
     Interval,
     Peaks,
     Plan,
@@ -65,6 +76,11 @@ __all__ = [
     "AttitudeCheck",
     "ErrorCode",
     "FfplanError",
+    "GeneralB4Interval",
+    "GeneralLimit",
+    "GeneralPlan",
+    "GeneralReachInterval",
+    "GeneralReachability",
     "Interval",
     "Peaks",
     "Plan",

@@ -157,6 +157,86 @@ class Plan:
     def sample(self, t: ArrayLike) -> Trajectory:
         """State at times t (Eqs. 17a, 26, 28; torques by Eq. 1)."""
 
+class GeneralPlan:
+    """A maneuver for any mount point (r0 >= 0): method 'analytic' (corrected Eq. 19, Eqs. 17, 28-30) or 'numeric'.
+    Attributes of the other method are None."""
+    @property
+    def method(self) -> str: ...
+    @property
+    def fallback(self) -> str | None: ...
+    @property
+    def fallback_code(self) -> ErrorCode | None: ...
+    @property
+    def T(self) -> float: ...
+    @property
+    def theta_in(self) -> NDArray[np.float64]: ...
+    @property
+    def theta_fin(self) -> NDArray[np.float64]: ...
+    @property
+    def params(self) -> SystemParams: ...
+    @property
+    def b4(self) -> float | None: ...
+    @property
+    def shape(self) -> NDArray[np.float64] | None: ...
+    @property
+    def degree(self) -> int | None: ...
+    @property
+    def margin(self) -> float | None: ...
+    @property
+    def h_min(self) -> float | None: ...
+    @property
+    def h_max(self) -> float | None: ...
+    @property
+    def h_in(self) -> float | None: ...
+    @property
+    def h_fin(self) -> float | None: ...
+    @property
+    def v_min(self) -> float | None: ...
+    @property
+    def v_max(self) -> float | None: ...
+    @property
+    def w_at_v_min(self) -> float | None: ...
+    @property
+    def w_at_v_max(self) -> float | None: ...
+    @property
+    def w_at_h_min(self) -> float | None: ...
+    @property
+    def w_at_h_max(self) -> float | None: ...
+    @property
+    def v_annulus(self) -> tuple[float, float] | None: ...
+    @property
+    def g(self) -> NDArray[np.float64] | None: ...
+    @property
+    def e(self) -> NDArray[np.float64] | None: ...
+    @property
+    def w_in(self) -> float | None: ...
+    @property
+    def w_fin(self) -> float | None: ...
+    @property
+    def uvw_in(self) -> tuple[float, float, float] | None: ...
+    @property
+    def uvw_fin(self) -> tuple[float, float, float] | None: ...
+    @property
+    def sheet(self) -> int | None: ...
+    @property
+    def knots(self) -> NDArray[np.float64]:
+        """theta at the 256 knots, shape (256, 3)."""
+    @property
+    def min_fold_distance(self) -> float | None: ...
+    @property
+    def max_knot_jump(self) -> float | None: ...
+    @property
+    def end_mismatch(self) -> float | None: ...
+    @property
+    def coefficients(self) -> NDArray[np.float64] | None: ...
+    @property
+    def residual(self) -> float | None: ...
+    @property
+    def iterations(self) -> int | None: ...
+    def peaks(self, n_samples: int = 2001) -> Peaks: ...
+    def sample(self, t: ArrayLike) -> Trajectory:
+        """State at times t (torques by Eq. 1)."""
+
 class AttitudeCheck:
     """What CVODE found integrating Eq. 4 along a plan."""
     @property
@@ -187,13 +267,19 @@ def spacecraft_rate(params: SystemParams, q: ArrayLike, q_dot: ArrayLike) -> flo
 def cm_coefficients(params: SystemParams) -> NDArray[np.float64]:
     """alpha0..alpha3 of Eq. 22."""
 def transform_forward(
-    params: SystemParams, theta: ArrayLike
+    params: SystemParams, theta: ArrayLike, w_ref: ArrayLike | None = None
 ) -> tuple[float, float, float] | tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """(u, v, w) of Eq. 25."""
+    """(u, v, w) of Eq. 25 (r0 = 0) or of the corrected Eq. 19 (r0 > 0: u = sum e_k theta_k, v = |Z|^2, w = arg Z)."""
 def transform_inverse(
-    params: SystemParams, u: ArrayLike, v: ArrayLike, w: ArrayLike, branch: int = 1, turns: int = 0
+    params: SystemParams,
+    u: ArrayLike,
+    v: ArrayLike,
+    w: ArrayLike,
+    branch: int = 1,
+    turns: int = 0,
+    theta_guess: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
-    """Eq. 26."""
+    """Eq. 26 (r0 = 0); r0 > 0: Newton from theta_guess, (N,) inputs tracked by continuation."""
 def plan(
     params: SystemParams,
     theta_in: ArrayLike,
@@ -202,11 +288,12 @@ def plan(
     b4: float | None = 1.0,
     degree: int = 4,
     shape: ArrayLike | None = None,
-) -> Plan:
-    """Eqs. 28-31 (u(w) of degree 4..11; b4=None: maximum margin); raises PlanningError."""
+    method: str = "auto",
+) -> Plan | GeneralPlan:
+    """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError."""
 def verify_attitude(
     params: SystemParams,
-    plan: Plan,
+    plan: Plan | GeneralPlan,
     rtol: float = 1e-10,
     atol: float = 1e-12,
     n_check: int = 1001,
@@ -260,6 +347,75 @@ class Reachability:
     def bound_lo(self) -> float: ...
     @property
     def bound_hi(self) -> float: ...
+
+class GeneralLimit:
+    """What limits an end of a general-mount feasible set: 'v=rho_max^2', 'v=rho_min^2', 'fold', 'other_sheet', ..."""
+    @property
+    def kind(self) -> str: ...
+    @property
+    def w(self) -> float:
+        """w = arg Z (rad) where v reaches the annulus edge; nan otherwise."""
+
+class GeneralB4Interval:
+    """Feasible b4 for r0 > 0: fold-checked (lo, hi) and the exact v-domain (v_lo, v_hi)."""
+    @property
+    def lo(self) -> float: ...
+    @property
+    def hi(self) -> float: ...
+    @property
+    def at_lo(self) -> GeneralLimit: ...
+    @property
+    def at_hi(self) -> GeneralLimit: ...
+    @property
+    def v_lo(self) -> float: ...
+    @property
+    def v_hi(self) -> float: ...
+    @property
+    def v_at_lo(self) -> GeneralLimit: ...
+    @property
+    def v_at_hi(self) -> GeneralLimit: ...
+    @property
+    def samples_ok(self) -> int: ...
+    @property
+    def samples(self) -> int: ...
+    def contains(self, x: float) -> bool:
+        """lo < x < hi."""
+
+class GeneralReachInterval:
+    """An interval (lo, hi) of theta0_fin, rad, with the GeneralLimit at each end."""
+    @property
+    def lo(self) -> float: ...
+    @property
+    def hi(self) -> float: ...
+    @property
+    def at_lo(self) -> GeneralLimit: ...
+    @property
+    def at_hi(self) -> GeneralLimit: ...
+    @property
+    def b4_mid(self) -> float: ...
+
+class GeneralReachability:
+    """Reachable theta0_fin for r0 > 0: checked components (intervals), v-domain components (v_intervals)."""
+    @property
+    def lo(self) -> float: ...
+    @property
+    def hi(self) -> float: ...
+    @property
+    def at_lo(self) -> GeneralLimit: ...
+    @property
+    def at_hi(self) -> GeneralLimit: ...
+    @property
+    def intervals(self) -> list[GeneralReachInterval]: ...
+    @property
+    def v_intervals(self) -> list[GeneralReachInterval]: ...
+    @property
+    def truncated(self) -> bool: ...
+    @property
+    def scan_lo(self) -> float: ...
+    @property
+    def scan_hi(self) -> float: ...
+    @property
+    def n_grid(self) -> int: ...
 
 class AffineH:
     """h(s) = h0(s) + hx(s) theta0_fin + hb(s) b4 (Eq. 31), polynomials in s = (w - w_in) / (w_fin - w_in)."""
@@ -319,8 +475,8 @@ def b4_interval(
     theta_in: ArrayLike,
     theta_fin: ArrayLike,
     b4_bounds: tuple[float, float] | ArrayLike | None = None,
-) -> Interval | None:
-    """Feasible b4 for one goal (Eqs. 27, 31), exactly; None when empty."""
+) -> Interval | GeneralB4Interval | None:
+    """Feasible b4 for one goal (Eqs. 27, 31; r0 > 0: GeneralB4Interval); None when empty."""
 def reachable_attitudes(
     params: SystemParams,
     theta_in: ArrayLike,
@@ -328,8 +484,8 @@ def reachable_attitudes(
     theta2_fin: float,
     b4_bounds: tuple[float, float] | ArrayLike | None = (-100.0, 100.0),
     degree: int = 4,
-) -> Reachability | None:
-    """Reachable theta0_fin (Eqs. 27, 31), exactly; None when empty."""
+) -> Reachability | GeneralReachability | None:
+    """Reachable theta0_fin (Eqs. 27, 31; r0 > 0: GeneralReachability); None when empty."""
 def max_margin_b4(
     params: SystemParams,
     theta_in: ArrayLike,
@@ -347,7 +503,7 @@ def max_margin_shape(
     """(shape, margin) for u(w) of the given degree (Eqs. 27, 31); raises PlanningError."""
 def simulate(
     params: SystemParams,
-    plan: Plan,
+    plan: Plan | GeneralPlan,
     true_params: SystemParams | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,

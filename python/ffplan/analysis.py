@@ -11,7 +11,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from ._core import Plan, SystemParams, simulate
+from ._core import GeneralPlan, Plan, SystemParams, simulate
 
 __all__ = ["SensitivityRecord", "sensitivity", "PARAM_FIELDS", "perturbed"]
 
@@ -47,7 +47,7 @@ def _joint_angles(theta: np.ndarray) -> np.ndarray:
 
 def sensitivity(
     params: SystemParams,
-    plan: Plan,
+    plan: Plan | GeneralPlan,
     fractions: Sequence[float] = _DEFAULT_FRACTIONS,
     names: Sequence[str] = _DEFAULT_NAMES,
 ) -> list[SensitivityRecord]:
@@ -56,7 +56,8 @@ def sensitivity(
     For every parameter in ``names`` and every relative error in ``fractions``, the plan's torques
     (computed with ``params`` = plan.params) drive a system whose parameter is scaled by (1 + fraction),
     from rest at theta_in, integrated by CVODE (``simulate``, reduced model Eq. 1 + Eq. 3). Returns one
-    SensitivityRecord per case, in the order names x fractions; errors in rad. With the arm on the
+    SensitivityRecord per case, in the order names x fractions; errors in rad. plan may be a Plan or a
+    GeneralPlan (any mount point). With the arm on the
     spacecraft CM (r0 = 0), I0 theta0_ddot = -tau_1, so an I0 error e gives an attitude error of
     |theta0_fin - theta0_in| * e / (1 + e) whatever the arm does.
     """

@@ -2,10 +2,11 @@
 
 Subcommands:
   example         the paper's Section IV example: summary, Figs. 2-6, GIF, CSV, JSON
-  plan            the same for a maneuver file (TOML; see ``ffplan config-example``)
-  reach           exact reachable final attitudes and b4 ranges (Eqs. 27, 31), map of (theta0_fin, b4)
+  plan            the same for a maneuver file (TOML; see ``ffplan config-example``); any mount point r0
+  reach           exact reachable final attitudes and b4 ranges (Eqs. 27, 31), map of (theta0_fin, b4);
+                  for r0 > 0 the general-mount sets (v-domain exact, fold / sheet checks sampled)
   sensitivity     final errors of the feed-forward torques when the real parameters differ (CVODE)
-  config-example  print the shipped example maneuver file
+  config-example  print a shipped example maneuver file (paper_example, offset_mount)
 
 Exit codes: 0 success; 1 output could not be written or the check failed to run; 2 bad usage or
 bad maneuver file; 3 the goal cannot be planned (e.g. |h| reaches 1 on the path, Eq. 27).
@@ -25,7 +26,7 @@ import numpy as np
 
 from . import _core
 from .analysis import sensitivity
-from .config import ConfigError, Maneuver, example_config_text, load_config, paper_example
+from .config import EXAMPLES, ConfigError, Maneuver, example_config_text, load_config, paper_example
 
 EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, EXIT_UNPLANNABLE = 0, 1, 2, 3
 
@@ -38,6 +39,11 @@ outputs (in --out, default ./ffplan-out/):
   trajectory.csv, trajectory.json              the sampled trajectory
   reach_map.png, reach_map.csv                 (reach) feasible (theta0_fin, b4) of the quartic u(w)
   sensitivity.png                              (sensitivity) final errors vs parameter error
+shipped maneuver files (ffplan config-example NAME > NAME.toml):
+  paper_example.toml   the paper's Section IV example (Table 1, arm on the spacecraft CM, r0 = 0)
+  offset_mount.toml    the same maneuver with the arm mounted r0 = 0.5 m from the spacecraft CM: the
+                       general transform (w = arg Z); the analytic planner refuses this goal and the
+                       numeric planner makes the plan ([planner] method = "auto")
 exit codes: 0 ok, 1 output/verification failure, 2 bad usage or maneuver file, 3 goal cannot be planned
 """
 
@@ -56,9 +62,15 @@ def _deg(x):
     return np.rad2deg(x)
 
 
+def _is_general(pl) -> bool:
+    return isinstance(pl, _core.GeneralPlan)
+
+
 def _plan(m: Maneuver):
     try:
-        return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, m.b4)
+        if m.method == "numeric":
+            return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, method="numeric")
+        return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, m.b4, method=m.method)
     except _core.PlanningError as e:
         code = str(e.code)
         if code == "DurationInvalid":
@@ -109,8 +121,61 @@ def _reach_doc(R, degree: int) -> dict:
     return d
 
 
+def _glim_doc(a) -> dict:
+    d = {"kind": a.kind}
+    if a.kind in ("v=rho_max^2", "v=rho_min^2"):
+        d["w_deg"] = float(_deg(a.w))
+    return d
+
+
+def _glim_text(a) -> str:
+    if a.kind in ("v=rho_max^2", "v=rho_min^2"):
+        return f"{a.kind} at w = arg Z = {_deg(a.w):.2f} deg"
+    return a.kind
+
+
+def _greach_interval_doc(iv) -> dict:
+    return {"lo_deg": float(_deg(iv.lo)), "hi_deg": float(_deg(iv.hi)), "at_lo": _glim_doc(iv.at_lo),
+            "at_hi": _glim_doc(iv.at_hi), "b4_mid": iv.b4_mid}
+
+
+def _greach_doc(R) -> dict:
+    if R is None:
+        return {"empty": True, "checked": [], "v_domain": []}
+    return {"empty": False, "checked": [_greach_interval_doc(i) for i in R.intervals],
+            "v_domain": [_greach_interval_doc(i) for i in R.v_intervals], "truncated": R.truncated,
+            "scan_deg": [float(_deg(R.scan_lo)), float(_deg(R.scan_hi))], "n_grid": R.n_grid}
+
+
+def _gb4_doc(iv) -> dict | None:
+    if iv is None:
+        return None
+    return {"lo": iv.lo, "hi": iv.hi, "at_lo": _glim_doc(iv.at_lo), "at_hi": _glim_doc(iv.at_hi),
+            "v_lo": iv.v_lo, "v_hi": iv.v_hi, "v_at_lo": _glim_doc(iv.v_at_lo), "v_at_hi": _glim_doc(iv.v_at_hi),
+            "samples_ok": iv.samples_ok, "samples": iv.samples}
+
+
+def _general_reach(m: Maneuver, bounds) -> tuple:
+    """reachable_attitudes and b4_interval for r0 > 0 (general planner); FfplanError propagates."""
+    R = _core.reachable_attitudes(m.params, m.theta_in, m.theta_fin[1], m.theta_fin[2], bounds)
+    try:
+        iv = _core.b4_interval(m.params, m.theta_in, m.theta_fin, None)
+    except _core.FfplanError as e:  # e.g. BoundsInvalid: the v-domain interval is unbounded
+        if str(e.code) != "BoundsInvalid":
+            raise
+        iv = _core.b4_interval(m.params, m.theta_in, m.theta_fin, bounds)
+    return R, iv
+
+
 def _example_reach(m: Maneuver) -> dict | None:
     """The exact reachable interval (b4 in the paper's range) and the goal's b4 interval (unbounded)."""
+    if m.params.r[0] > 0:
+        try:
+            R, iv = _general_reach(m, _PAPER_B4_BOUNDS)
+        except _core.FfplanError:
+            return None
+        return {"b4_bounds": list(_PAPER_B4_BOUNDS), "general": True, "reachable": _greach_doc(R),
+                "b4_interval": _gb4_doc(iv)}
     try:
         R = _core.reachable_attitudes(m.params, m.theta_in, m.theta_fin[1], m.theta_fin[2], _PAPER_B4_BOUNDS)
         iv = _core.b4_interval(m.params, m.theta_in, m.theta_fin, None)
@@ -120,6 +185,38 @@ def _example_reach(m: Maneuver) -> dict | None:
     if R is not None:
         doc["physical_bound_deg"] = [float(_deg(R.bound_lo)), float(_deg(R.bound_hi))]
     return doc
+
+
+def _plan_doc(pl) -> dict:
+    if not _is_general(pl):
+        return {
+            "method": "analytic",
+            "transform": "CM mount (r0 = 0), Eq. 25",
+            "b": pl.b.tolist(),
+            "alpha": pl.alpha.tolist(),
+            "h_in": pl.h_in,
+            "h_fin": pl.h_fin,
+            "h_min": pl.h_min,
+            "h_max": pl.h_max,
+            "w_at_h_min_deg": float(_deg(pl.w_at_h_min)),
+            "w_at_h_max_deg": float(_deg(pl.w_at_h_max)),
+            "margin": pl.margin,
+            "branch": pl.branch,
+            "turns": pl.turns,
+        }
+    d = {"method": pl.method, "fallback": pl.fallback,
+         "transform": "general mount (r0 > 0): u = sum e_k theta_k, v = |Z|^2, w = arg Z (corrected Eq. 19)",
+         "g": None if pl.g is None else pl.g.tolist(), "e": None if pl.e is None else pl.e.tolist(),
+         "v_annulus": None if pl.v_annulus is None else list(pl.v_annulus)}
+    if pl.method == "analytic":
+        d.update({"b4": pl.b4, "shape": pl.shape.tolist(), "h_in": pl.h_in, "h_fin": pl.h_fin, "h_min": pl.h_min,
+                  "h_max": pl.h_max, "v_min": pl.v_min, "v_max": pl.v_max, "w_in_deg": float(_deg(pl.w_in)),
+                  "w_fin_deg": float(_deg(pl.w_fin)), "margin": pl.margin, "sheet": pl.sheet,
+                  "min_fold_distance": pl.min_fold_distance, "end_mismatch_rad": pl.end_mismatch})
+    else:
+        d.update({"coefficients_rad": pl.coefficients.tolist(), "residual_rad": pl.residual,
+                  "iterations": pl.iterations})
+    return d
 
 
 def _summary(m: Maneuver, pl, pk, chk, rtol, atol) -> dict:
@@ -132,20 +229,9 @@ def _summary(m: Maneuver, pl, pk, chk, rtol, atol) -> dict:
             "theta_fin_deg": _deg(m.theta_fin).tolist(),
             "T_s": m.T,
             "b4": m.b4,
+            "method": m.method,
         },
-        "plan": {
-            "b": pl.b.tolist(),
-            "alpha": pl.alpha.tolist(),
-            "h_in": pl.h_in,
-            "h_fin": pl.h_fin,
-            "h_min": pl.h_min,
-            "h_max": pl.h_max,
-            "w_at_h_min_deg": float(_deg(pl.w_at_h_min)),
-            "w_at_h_max_deg": float(_deg(pl.w_at_h_max)),
-            "margin": pl.margin,
-            "branch": pl.branch,
-            "turns": pl.turns,
-        },
+        "plan": _plan_doc(pl),
         "peaks": {
             "tau_Nm": pk.tau.tolist(),
             "q_dot_deg_s": _deg(pk.q_dot).tolist(),
@@ -165,23 +251,69 @@ def _summary(m: Maneuver, pl, pk, chk, rtol, atol) -> dict:
     }
 
 
+def _print_general_plan(i: dict, p: dict) -> None:
+    r0 = i["params"]["r"][0]
+    if r0 > 0:
+        print(f"  mount point r0 = {r0:g} m: general transform u = sum e_k theta_k, v = |Z|^2, w = arg Z "
+              "(corrected Eq. 19, docs/general_mount.md)")
+    else:
+        print("  mount point r0 = 0 (arm on the spacecraft CM)")
+    if p["method"] == "analytic":
+        print(f"  planner: analytic (Eqs. 17, 28-30 with the general transform; [planner] method = {i['method']})")
+        lo, hi = p["v_annulus"]
+        print(f"  v on the path in [{p['v_min']:.6f}, {p['v_max']:.6f}] kg m^2, annulus ({lo:.6f}, {hi:.6f}), "
+              f"margin 1 - max|h| = {p['margin']:.6f}")
+        print(f"  w = arg Z: {p['w_in_deg']:.3f} -> {p['w_fin_deg']:.3f} deg; smallest fold distance on the path "
+              f"{p['min_fold_distance']:.4f}; b4 = {p['b4']:g}")
+    else:
+        why = f"fallback: the analytic planner refused ({p['fallback']})" if p["fallback"] else \
+            f"[planner] method = {i['method']}"
+        print(_wrap(f"  planner: numeric ({why})").replace("\n", "\n    "))
+        c = np.asarray(p["coefficients_rad"])
+        print(f"  joint path q = quintic + Legendre shape terms, |c| = {np.linalg.norm(c):.4f} rad, theta0(T) "
+              f"residual {p['residual_rad']:.2e} rad ({p['iterations']} Gauss-Newton iterations)")
+
+
+def _print_general_reach(r: dict, g0: float, b4: float, method: str) -> None:
+    bl, bh = r["b4_bounds"]
+    R = r["reachable"]
+    sets = lambda xs: ", ".join(f"({x['lo_deg']:.3f}, {x['hi_deg']:.3f})" for x in xs) or "none"  # noqa: E731
+    print(f"  analytic reachable theta0_fin (b4 in ({bl:g}, {bh:g})): fold / sheet-checked {sets(R['checked'])} deg; "
+          f"v-domain only {sets(R['v_domain'])} deg")
+    iv = r["b4_interval"]
+    if iv is None:
+        print(f"  analytic feasible b4 for theta0_fin = {g0:g} deg: none")
+    else:
+        inside = "inside" if iv["lo"] < b4 < iv["hi"] else "outside"
+        print(f"  analytic feasible b4 for theta0_fin = {g0:g} deg: ({iv['lo']:.3f}, {iv['hi']:.3f}) fold-checked, "
+              f"({iv['v_lo']:.3f}, {iv['v_hi']:.3f}) v-domain (b4 = {b4:g} is {inside})")
+
+
 def _print_summary(s: dict, title: str, files: list[Path], out: Path) -> None:
     i, p, k, v = s["input"], s["plan"], s["peaks"], s["verify"]
+    general = "b" not in p
     f3 = lambda a: "(" + ", ".join(f"{x:g}" for x in a) + ")"  # noqa: E731
     print(f"ffplan {s['ffplan_version']} - {title}")
     print(f"  start theta = {f3(i['theta_in_deg'])} deg, goal theta = {f3(i['theta_fin_deg'])} deg, "
           f"T = {i['T_s']:g} s, b4 = {i['b4']:g}")
-    print(f"  h_in  = {p['h_in']:.6f}   (cos(theta1 - theta2) at the start, Eq. 31)")
-    print(f"  h_fin = {p['h_fin']:.6f}   (at the goal)")
-    print(f"  h on the path in [{p['h_min']:.6f}, {p['h_max']:.6f}] (Eqs. 31-33), margin 1 - max|h| = {p['margin']:.6f}")
-    print("  u(w) = sum b_i w^i (Eq. 28):  " + "  ".join(f"b{j} = {b:.6g}" for j, b in enumerate(p["b"])))
+    if general:
+        _print_general_plan(i, p)
+    else:
+        print("  planner: analytic (CM mount r0 = 0, Eqs. 25-31)")
+        print(f"  h_in  = {p['h_in']:.6f}   (cos(theta1 - theta2) at the start, Eq. 31)")
+        print(f"  h_fin = {p['h_fin']:.6f}   (at the goal)")
+        print(f"  h on the path in [{p['h_min']:.6f}, {p['h_max']:.6f}] (Eqs. 31-33), margin 1 - max|h| = "
+              f"{p['margin']:.6f}")
+        print("  u(w) = sum b_i w^i (Eq. 28):  " + "  ".join(f"b{j} = {b:.6g}" for j, b in enumerate(p["b"])))
     print(f"  peak |tau_1| (upper arm) = {k['tau_Nm'][0]:.4f} N m,  peak |tau_2| (forearm) = {k['tau_Nm'][1]:.4f} N m")
     print(f"  peak |q1_dot| = {k['q_dot_deg_s'][0]:.3f} deg/s,  |q2_dot| = {k['q_dot_deg_s'][1]:.3f} deg/s,  "
           f"|theta0_dot| = {k['theta0_dot_deg_s']:.3f} deg/s")
     print(f"  CVODE attitude check (Eq. 4, rtol {v['rtol']:.0e}, atol {v['atol']:.0e}): max |error| = "
           f"{v['max_error_rad']:.3e} rad, final = {v['final_error_rad']:.3e} rad ({v['steps']} steps)")
     r = s.get("reach")
-    if r is not None:
+    if r is not None and r.get("general"):
+        _print_general_reach(r, i["theta_fin_deg"][0], i["b4"], i["method"])
+    elif r is not None:
         R = r["reachable"]
         bl, bh = r["b4_bounds"]
         if R["empty"]:
@@ -320,8 +452,74 @@ def _b4_grid(bounds, curves_lo, curves_hi, step):
     return lo + step * np.arange(n)
 
 
+def run_reach_general(m: Maneuver, *, degrees: list[int], bounds, as_json: bool, title: str) -> int:
+    """ffplan reach for r0 > 0: the general planner's reachable sets and the goal's b4 interval (no map: the fold and
+    sheet checks need a plan per point)."""
+    if degrees != [4]:
+        raise _Fail("--degree other than 4 is only available for the CM mount (r0 = 0); this maneuver has r0 = "
+                    f"{m.params.r[0]:g} m", EXIT_USAGE)
+    try:
+        R, iv = _general_reach(m, bounds)
+        iv_b = _core.b4_interval(m.params, m.theta_in, m.theta_fin, bounds) if bounds is not None else iv
+    except _core.FfplanError as e:
+        raise _unplannable(m, e) from None
+    th_in, th_fin = m.theta_in, m.theta_fin
+    doc = {
+        "ffplan_version": _core.__version__,
+        "source": m.source,
+        "general": True,
+        "input": {"theta_in_deg": _deg(th_in).tolist(), "theta1_fin_deg": float(_deg(th_fin[1])),
+                  "theta2_fin_deg": float(_deg(th_fin[2])), "goal_theta0_fin_deg": float(_deg(th_fin[0])),
+                  "r0_m": float(m.params.r[0]), "b4": m.b4, "b4_bounds": _bounds_doc(bounds), "degrees": [4]},
+        "reachable": _greach_doc(R),
+        "goal_b4_interval": _gb4_doc(iv_b),
+        "goal_b4_interval_unbounded": _gb4_doc(iv),
+    }
+    if as_json:
+        doc["files"] = []
+        print(json.dumps(doc, indent=1))
+        return EXIT_OK
+    i = doc["input"]
+    f3 = lambda a: "(" + ", ".join(f"{x:g}" for x in a) + ")"  # noqa: E731
+    b = i["b4_bounds"]
+    btxt = "unbounded" if b is None else "in (" + ", ".join("-inf" if x is None and k == 0 else "inf" if x is None
+                                                            else f"{x:g}" for k, x in enumerate(b)) + ")"
+    print(f"ffplan {doc['ffplan_version']} - reachable attitudes of the general-mount planner, {title}")
+    print(f"  mount point r0 = {i['r0_m']:g} m: transform u = sum e_k theta_k, v = |Z|^2, w = arg Z (corrected Eq. 19)")
+    print(f"  start theta = {f3(i['theta_in_deg'])} deg; goal theta1 = {i['theta1_fin_deg']:g} deg, "
+          f"theta2 = {i['theta2_fin_deg']:g} deg; b4 {btxt}")
+    if R is None:
+        print("  no theta0_fin passes the fold / sheet checks (analytic planner); plan uses the numeric planner")
+    else:
+        print(f"  scanned theta0_fin in ({_deg(R.scan_lo):.2f}, {_deg(R.scan_hi):.2f}) deg on {R.n_grid} points "
+              "(every |w_fin - w_in| <= pi)")
+        for label, ivs, note in (("fold / sheet-checked", R.intervals, "(inner approximation: b4 sampled)"),
+                                 ("v-domain only", R.v_intervals, "(necessary condition, exact per point)")):
+            print(f"  {label} {note}:")
+            for x in ivs:
+                print(f"    theta0_fin in ({_deg(x.lo):.3f}, {_deg(x.hi):.3f}) deg   [low end: {_glim_text(x.at_lo)}; "
+                      f"high end: {_glim_text(x.at_hi)}]")
+        if R.truncated:
+            print("    (more components exist than are reported)")
+    g0 = i["goal_theta0_fin_deg"]
+    for label, x in (("", doc["goal_b4_interval"]), (" without the b4 bounds", doc["goal_b4_interval_unbounded"])):
+        if label and bounds is None:
+            break
+        if x is None:
+            print(f"  goal theta0_fin = {g0:g} deg{label}: no b4 passes the fold / sheet checks")
+        else:
+            at = lambda a: a["kind"] + (f" at w = {a['w_deg']:.2f} deg" if "w_deg" in a else "")  # noqa: E731
+            print(f"  goal theta0_fin = {g0:g} deg{label}: b4 in ({x['lo']:.3f}, {x['hi']:.3f}) fold-checked "
+                  f"[{at(x['at_lo'])} / {at(x['at_hi'])}], ({x['v_lo']:.3f}, {x['v_hi']:.3f}) v-domain; "
+                  f"{x['samples_ok']} of {x['samples']} samples passed")
+    print("  map: not drawn for r0 > 0 (the fold and sheet checks need a plan per point)")
+    return EXIT_OK
+
+
 def run_reach(m: Maneuver, out: Path, *, degrees: list[int], bounds, theta0_step_deg: float, b4_step: float | None,
               as_json: bool, title: str) -> int:
+    if m.params.r[0] > 0:
+        return run_reach_general(m, degrees=degrees, bounds=bounds, as_json=as_json, title=title)
     th_in, th_fin = m.theta_in, m.theta_fin
     reach = {}
     failures = []
@@ -628,7 +826,11 @@ def build_parser() -> argparse.ArgumentParser:
     pp = sub.add_parser("plan", help="plan the maneuver of a TOML file (see config-example)",
                         description=_wrap("Plan, check and draw the maneuver described by a TOML file with sections "
                         "[params] m, I, l, r; [start] theta_deg; [goal] theta_deg; [timing] T_s; [shape] b4 "
-                        "(optional, default 1). Start from `ffplan config-example > my.toml`."),
+                        "(optional, default 1); [planner] method (optional: auto, analytic or numeric). r[0] is the "
+                        "mount point r0: 0 is the paper's CM mount, r0 > 0 plans with the general transform, and with "
+                        "method auto the numeric planner takes over where the analytic one refuses; the summary says "
+                        "which made the plan. Start from `ffplan config-example > my.toml` or `ffplan config-example "
+                        "offset_mount > my.toml`."),
                         epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     pp.add_argument("--config", metavar="FILE.toml", type=Path, required=True, help="the maneuver file")
     outputs(pp)
@@ -666,8 +868,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", metavar="DIR", type=Path, default=Path("ffplan-out"),
                     help="output folder (default: ./ffplan-out)")
     sp.add_argument("--json", action="store_true", help="print machine-readable JSON instead of text")
-    sub.add_parser("config-example", help="print the example maneuver file (redirect it to a .toml to start from)",
-                   description="Print the shipped maneuver file of the paper's example.")
+    ce = sub.add_parser("config-example", help="print a shipped maneuver file (redirect it to a .toml to start from)",
+                        description=_wrap("Print a shipped maneuver file: " + "; ".join(
+                            f"{k}: {v}" for k, v in EXAMPLES.items()) + "."))
+    ce.add_argument("name", nargs="?", default="paper_example", choices=list(EXAMPLES),
+                    help="which file (default: paper_example; offset_mount: the arm 0.5 m from the spacecraft CM)")
     return ap
 
 
@@ -679,7 +884,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     try:
         if args.command == "config-example":
-            sys.stdout.write(example_config_text())
+            sys.stdout.write(example_config_text(args.name))
             return EXIT_OK
         if args.command == "reach":
             bounds = _reach_bounds(args)

@@ -7,6 +7,10 @@ Layout (see ``ffplan config-example``)::
     [goal]    theta_deg = [..3]
     [timing]  T_s = 10.0                                     # seconds
     [shape]   b4 = 1.0                                       # optional (default 1.0)
+    [planner] method = "auto"                                # optional: "auto", "analytic" or "numeric"
+
+[params] r[0] is the mount point r0 (spacecraft CM to joint 1): 0 is the paper's CM mount, r0 > 0 plans
+with the general transform (and, with method "auto", the numeric planner where the analytic one refuses).
 
 Range checks of the physical parameters are the C++ core's (SystemParams validation); this module
 checks presence, types and finiteness, and maps the core's message back to the file's field.
@@ -32,9 +36,11 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "goal": {"theta_deg": "vec3"},
     "timing": {"T_s": "number"},
     "shape": {"b4": "number"},
+    "planner": {"method": "method"},
 }
-_OPTIONAL_SECTIONS = {"shape"}
-_DEFAULTS = {("shape", "b4"): 1.0}
+_OPTIONAL_SECTIONS = {"shape", "planner"}
+_DEFAULTS = {("shape", "b4"): 1.0, ("planner", "method"): "auto"}
+METHODS = ("auto", "analytic", "numeric")
 
 
 class ConfigError(ValueError):
@@ -43,7 +49,7 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class Maneuver:
-    """A checked maneuver: the system, start and goal (rad), duration (s) and b4."""
+    """A checked maneuver: the system, start and goal (rad), duration (s), b4 and the planner method."""
 
     params: SystemParams
     theta_in: np.ndarray
@@ -51,6 +57,7 @@ class Maneuver:
     T: float
     b4: float
     source: str = "<built-in>"
+    method: str = "auto"
 
     @property
     def theta_in_deg(self) -> np.ndarray:
@@ -80,6 +87,12 @@ def _number(x, where: str) -> float:
     if not math.isfinite(v):
         raise ConfigError(f"{where} must be finite, got {x}")
     return v
+
+
+def _method(x, where: str) -> str:
+    if not isinstance(x, str) or x not in METHODS:
+        raise ConfigError(f"{where} must be one of {', '.join(repr(m) for m in METHODS)}, got {_fmt(x)}")
+    return x
 
 
 def _vec3(x, where: str) -> list[float]:
@@ -120,7 +133,8 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
                     continue
                 raise ConfigError(f"{pre}missing {where}")
             try:
-                vals[(sec, key)] = _vec3(table[key], where) if kind == "vec3" else _number(table[key], where)
+                parse = {"vec3": _vec3, "number": _number, "method": _method}[kind]
+                vals[(sec, key)] = parse(table[key], where)
             except ConfigError as e:
                 raise ConfigError(pre + str(e)) from None
     p = {k: vals[("params", k)] for k in ("m", "I", "l", "r")}
@@ -143,16 +157,23 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
         T=float(T),
         b4=float(vals[("shape", "b4")]),
         source=source,
+        method=str(vals[("planner", "method")]),
     )
+
+
+MAX_CONFIG_BYTES = 1 << 20  # 1 MiB
 
 
 def load_config(path: str | Path) -> Maneuver:
     """Reads and checks a maneuver TOML file. Raises ConfigError (one line, naming file and field)."""
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        with path.open("rb") as f:
+            raw = f.read(MAX_CONFIG_BYTES + 1)  # never read a huge (or endless) file whole
     except OSError as e:
         raise ConfigError(f"cannot read {path}: {e.strerror or e}") from None
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{path}: larger than {MAX_CONFIG_BYTES // 1024} KiB; a maneuver file is a few hundred bytes")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -164,9 +185,18 @@ def load_config(path: str | Path) -> Maneuver:
     return parse_config(data, str(path))
 
 
-def example_config_text() -> str:
-    """The shipped example maneuver file (the paper's Section IV example)."""
-    return resources.files("ffplan").joinpath("data/paper_example.toml").read_text(encoding="utf-8")
+#: the shipped example maneuver files (``ffplan config-example NAME``)
+EXAMPLES = {
+    "paper_example": "the paper's Section IV example (Table 1, arm on the spacecraft CM, r0 = 0)",
+    "offset_mount": "the same maneuver with the arm mounted r0 = 0.5 m from the spacecraft CM",
+}
+
+
+def example_config_text(name: str = "paper_example") -> str:
+    """A shipped example maneuver file (default: the paper's Section IV example; see EXAMPLES)."""
+    if name not in EXAMPLES:
+        raise ConfigError(f"unknown example {name!r} (expected one of {', '.join(EXAMPLES)})")
+    return resources.files("ffplan").joinpath(f"data/{name}.toml").read_text(encoding="utf-8")
 
 
 def paper_example() -> Maneuver:

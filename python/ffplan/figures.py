@@ -81,6 +81,8 @@ def _draw_pose(ax, params, theta, *, color_sc=_C_SC, color1=_C_L1, color2=_C_L2,
         # body axis of the spacecraft: shows theta0
         tip = pos["c0"] + half * np.array([np.cos(theta[0]), np.sin(theta[0])])
         ax.plot(*np.stack([pos["c0"], tip]).T, color=color_sc, lw=1.0, alpha=alpha, zorder=zorder)
+        if params.r[0] > 0:  # joint 1 sits r0 along the body x-axis: mark the spacecraft CM it is offset from
+            ax.plot(*pos["c0"], "x", color=color_sc, ms=5, mew=1.2, alpha=alpha, zorder=zorder + 2)
     ax.plot(*np.stack([pos["j1"], pos["j2"]]).T, color=color1, lw=lw, alpha=alpha, ls=ls, solid_capstyle="round",
             zorder=zorder + 1, label=label)
     ax.plot(*np.stack([pos["j2"], pos["ee"]]).T, color=color2, lw=lw, alpha=alpha, ls=ls, solid_capstyle="round",
@@ -105,6 +107,15 @@ def _workspace_limits(params, thetas):
 
 def _deg(x):
     return np.rad2deg(x)
+
+
+def _plan_label(params, plan) -> str:
+    """How the plan was made, for titles: b4 (analytic) or 'numeric planner'; the mount point when r0 > 0."""
+    b4 = getattr(plan, "b4", None)
+    what = "numeric planner" if b4 is None else r"$b_4$" + f" = {b4:g}"
+    if params.r[0] > 0:
+        what += f", mount r0 = {params.r[0]:g} m"
+    return what
 
 
 def fig2_motion(params, traj, plan, n_snap=6):
@@ -148,7 +159,7 @@ def fig2_motion(params, traj, plan, n_snap=6):
     fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=8.5, frameon=False)
     fig.suptitle("Fig. 2 (reproduced): motion of the free-floating space manipulator, "
                  + r"$\theta_0$: " + f"{_deg(plan.theta_in[0]):.0f}° → {_deg(plan.theta_fin[0]):.0f}°, "
-                 + f"T = {plan.T:g} s, " + r"$b_4$" + f" = {plan.b4:g}", fontsize=11)
+                 + f"T = {plan.T:g} s, " + _plan_label(params, plan), fontsize=11)
     fig.tight_layout(rect=(0, 0.05, 1, 0.96))
     return fig
 

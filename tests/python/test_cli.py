@@ -195,9 +195,11 @@ def test_unplannable_goal_exits_3(tmp_path):
     cfg.write_text(edit("theta_deg = [-45.0, 60.0, 70.0]", "theta_deg = [-45.0, 40.0, 70.0]"))
     res = run_cli(["plan", "--config", "far.toml"], cwd=tmp_path)
     assert_clean_failure(res, 3, "JointDoesNotMove")
-    cfg.write_text(edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]"))
-    res = run_cli(["plan", "--config", "far.toml"], cwd=tmp_path)
-    assert_clean_failure(res, 3, "MountNotAtCM")
+    # r0 > 0: the analytic general planner and the numeric fallback both refuse this goal
+    cfg.write_text(edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]").replace("[-45.0, 60.0, 70.0]", "[-100.0, 60.0, 70.0]"))
+    res = run_cli(["plan", "--config", "far.toml", "--no-gif"], cwd=tmp_path)
+    assert_clean_failure(res, 3, "cannot plan this goal (NoConvergence)", "the analytic planner refused",
+                         "numeric fallback failed")
 
 
 def test_unwritable_output_folder(tmp_path):
@@ -323,9 +325,11 @@ def test_reach_unplannable_joints_exit_3(tmp_path):
     cfg.write_text(edit("theta_deg = [-45.0, 60.0, 70.0]", "theta_deg = [-45.0, 40.0, 70.0]"))
     res = run_cli(["reach", "--config", "still.toml"], cwd=tmp_path)
     assert_clean_failure(res, 3, "still.toml", "JointDoesNotMove")
-    cfg.write_text(edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]"))
+    # r0 > 0 with the analytic planner forced: v(w) leaves the annulus for this goal
+    cfg.write_text(edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]").replace("[-45.0, 60.0, 70.0]", "[-45.0, 40.0, 70.0]")
+                   + '[planner]\nmethod = "analytic"\n')
     res = run_cli(["sensitivity", "--config", "still.toml"], cwd=tmp_path)
-    assert_clean_failure(res, 3, "MountNotAtCM")
+    assert_clean_failure(res, 3, "cannot plan this goal (HOutOfRange)", "v ranges over")
 
 
 def test_sensitivity_command(tmp_path):
@@ -373,3 +377,12 @@ def test_help_lists_the_new_commands(tmp_path):
     res = run_cli(["reach", "--help"], cwd=tmp_path)
     for opt in ("--degree", "--b4-min", "--b4-max", "--b4-unbounded", "--theta0-step-deg", "--b4-step", "--json"):
         assert opt in res.stdout, opt
+
+
+def test_huge_and_endless_config_files_are_refused_quickly(tmp_path):
+    big = tmp_path / "huge.toml"
+    big.write_bytes(b"# " + b"x" * (3 << 20) + b"\n")  # 3 MiB of comment: valid TOML, but not a maneuver file
+    res = run_cli(["plan", "--config", str(big)], cwd=tmp_path, timeout=30)
+    assert_clean_failure(res, 2, "larger than 1024 KiB")
+    res = run_cli(["plan", "--config", "/dev/zero"], cwd=tmp_path, timeout=30)  # endless: must not hang or eat memory
+    assert_clean_failure(res, 2, "larger than 1024 KiB")

@@ -107,10 +107,14 @@ def test_transform_errors(params):
     with pytest.raises(ffplan.FfplanError) as ei:
         ffplan.transform_forward(params, [math.inf, 0, 0])
     assert ei.value.code == "AngleNotFinite"
-    off_cm = ffplan.SystemParams(**with_field("r", 0, 0.5))
+    off_cm = ffplan.SystemParams(**with_field("r", 0, 0.5))  # r0 > 0: the general transform (test_general.py)
     with pytest.raises(ffplan.FfplanError) as ei:
-        ffplan.transform_forward(off_cm, THETA_IN)
+        ffplan.cm_coefficients(off_cm)
     assert ei.value.code == "MountNotAtCM" and "r0 = 0" in str(ei.value)
+    with pytest.raises(ValueError, match=r"^w_ref applies to the general transform \(r0 > 0\)"):
+        ffplan.transform_forward(params, THETA_IN, w_ref=0.0)
+    with pytest.raises(ValueError, match=r"^theta_guess applies to the general inverse \(r0 > 0\)"):
+        ffplan.transform_inverse(params, u, v, w, theta_guess=THETA_IN)
 
 
 def test_unplannable_goal_reports_the_h_range(params):
@@ -153,10 +157,10 @@ def test_plan_argument_shapes(params):
         ffplan.plan(params, THETA_IN, THETA_FIN, "ten")
     with pytest.raises(ValueError, match=r"^b4 must be a real number \(a scalar\)"):
         ffplan.plan(params, THETA_IN, THETA_FIN, T, [1.0, 2.0])
-    off_cm = ffplan.SystemParams(**with_field("r", 0, 0.5))
+    off_cm = ffplan.SystemParams(**with_field("r", 0, 0.5))  # r0 > 0 plans with the general planner
     with pytest.raises(ffplan.PlanningError) as ei:
-        ffplan.plan(off_cm, THETA_IN, THETA_FIN, T)
-    assert ei.value.code == "MountNotAtCM"
+        ffplan.plan(off_cm, THETA_IN, THETA_FIN, T, method="analytic")
+    assert ei.value.code == "HOutOfRange" and "v ranges over" in str(ei.value)
 
 
 def test_sample_and_verify_errors(params, paper_plan):
@@ -249,12 +253,9 @@ def test_reachability_input_errors(params):
         ffplan.b4_interval(params, THETA_IN, [math.nan, J1, J2])
     assert ei.value.code == "AngleNotFinite"
     off_cm = ffplan.SystemParams(**with_field("r", 0, 0.5))
-    for call in (lambda: ffplan.reachable_attitudes(off_cm, THETA_IN, J1, J2),
-                 lambda: ffplan.b4_interval(off_cm, THETA_IN, THETA_FIN),
-                 lambda: ffplan.affine_h(off_cm, THETA_IN, J1, J2)):
-        with pytest.raises(ffplan.FfplanError) as ei:
-            call()
-        assert ei.value.code == "MountNotAtCM"
+    with pytest.raises(ffplan.FfplanError) as ei:  # CM only; reachable_attitudes and b4_interval dispatch on r0
+        ffplan.affine_h(off_cm, THETA_IN, J1, J2)
+    assert ei.value.code == "MountNotAtCM"
     with pytest.raises(ffplan.PlanningError) as ei:
         ffplan.max_margin_b4(off_cm, THETA_IN, THETA_FIN)
     assert ei.value.code == "MountNotAtCM"

@@ -134,6 +134,9 @@ def test_class_members_match():
         ("cm_coefficients", "Eq. 22"),
         ("transform_forward", "Eq. 25"),
         ("transform_inverse", "Eq. 26"),
+        ("transform_forward", "Eq. 19"),  # r0 > 0: the corrected Eq. 19
+        ("transform_inverse", "Eq. 19"),
+        ("plan", "Eq. 19"),
         ("plan", "Eq. 28"),
         ("verify_attitude", "Eq. 4"),
         ("affine_h", "Eq. 31"),
