@@ -8,25 +8,9 @@ import numpy as np
 import pytest
 
 import ffplan
-from conftest import DEG, T, THETA_FIN, THETA_IN
+from conftest import DEG, T, THETA_FIN, THETA_IN, alpha_eq22, appendix_a
 
 # ---- Appendix A written out (independent of the C++ code) ----------------------------------
-
-
-def appendix_a(p):
-    m0, m1, m2 = p.m
-    I0, I1, I2 = p.I
-    _, l1, l2 = p.l
-    r0, r1, _ = p.r
-    M = m0 + m1 + m2
-    return dict(
-        d00=I0 + m0 * (m1 + m2) / M * r0**2,
-        d11=I1 + m0 * m1 / M * l1**2 + m1 * m2 / M * r1**2 + m0 * m2 / M * (l1 + r1) ** 2,
-        d22=I2 + m2 * (m0 + m1) / M * l2**2,
-        k01=m0 * r0 / M * (l1 * (m1 + m2) + r1 * m2),
-        k02=m0 * m2 / M * r0 * l2,
-        k12=m2 * l2 / M * (m1 * r1 + m0 * (l1 + r1)),
-    )
 
 
 def D_absolute(p, theta):
@@ -99,7 +83,7 @@ def test_plan_properties(paper_plan):
 
 def test_b_coefficients_meet_the_end_conditions_of_eq_30(params, paper_plan):
     # u(w) = sum b_i w^i must give u and v = -du/dw of Eq. 25 at both ends; Eq. 25 written out here.
-    a0, a1, a2, a3 = appendix_a(params)["d00"], appendix_a(params)["d11"], appendix_a(params)["d22"], appendix_a(params)["k12"]
+    a0, a1, a2, a3 = alpha_eq22(params)
 
     def uvw(th):
         return (a0 * th[0] + a2 * th[2] - a3 * np.sin(th[1] - th[2]), a1 + 2 * a3 * np.cos(th[1] - th[2]), th[1])

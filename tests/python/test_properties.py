@@ -19,6 +19,7 @@ from hypothesis import HealthCheck, assume, event, given, note, settings, target
 from hypothesis import strategies as st  # noqa: E402
 
 import ffplan  # noqa: E402
+from conftest import alpha_eq22  # noqa: E402
 
 settings.register_profile(
     "ffplan-ci",
@@ -68,20 +69,6 @@ def cm_params(draw):
     return ffplan.SystemParams([m0, m1, m2], [I0, I1, I2], length, r)
 
 
-def alphas(p):
-    """Eq. 22 written out (r0 = 0): alpha0 = 0d00 = I0, alpha1 = 0d11, alpha2 = 0d22, alpha3 = k12."""
-    m0, m1, m2 = p.m
-    I0, I1, I2 = p.I
-    _, l1, l2 = p.l
-    _, r1, _ = p.r
-    M = m0 + m1 + m2
-    a0 = I0
-    a1 = I1 + m0 * m1 / M * l1**2 + m1 * m2 / M * r1**2 + m0 * m2 / M * (l1 + r1) ** 2
-    a2 = I2 + m2 * (m0 + m1) / M * l2**2
-    a3 = m2 * l2 / M * (m1 * r1 + m0 * (l1 + r1))
-    return a0, a1, a2, a3
-
-
 def u_of(a, theta):
     """Eq. 25a."""
     return a[0] * theta[0] + a[2] * theta[2] - a[3] * math.sin(theta[1] - theta[2])
@@ -99,7 +86,7 @@ def feasible_problem(draw, params=None, durations=None):
     |h| <= 1 - 0.1 mu on the whole path.
     """
     p = draw(params if params is not None else cm_params())
-    a = alphas(p)
+    a = alpha_eq22(p)
     sign = draw(st.sampled_from([1, -1]))
     turns = draw(st.integers(-1, 1))
     q2_in, q2_fin = draw(floats(0.05, math.pi - 0.05)), draw(floats(0.05, math.pi - 0.05))
@@ -349,7 +336,7 @@ def test_transforms_are_finite_or_refused_at_extreme_valid_inputs(p, theta, h, b
         check_refusal(e)
         assert e.code == ffplan.ErrorCode.DegenerateCoupling
         # independent: alpha3 = m2 l2 (m1 r1 + m0 (l1 + r1)) / M vanishes (or underflows)
-        assert alphas(p)[3] == 0.0
+        assert alpha_eq22(p)[3] == 0.0
         return
     assert_all_finite([alpha], "cm_coefficients")
     assert_all_finite([ffplan.transform_forward(p, theta)], "transform_forward")

@@ -8,27 +8,13 @@ import numpy as np
 import pytest
 
 import ffplan
-from conftest import DEG, T, THETA_FIN, THETA_IN
+from conftest import DEG, T, THETA_FIN, THETA_IN, alpha_eq22
 
 # A second maneuver whose margin is limited inside the path (not by the end values of h).
 THETA_IN2 = np.array([0.0, 40.0, 100.0]) * DEG
 JOINTS2 = (80.0 * DEG, 150.0 * DEG)
 
 # ---- the independent reference ---------------------------------------------------------------
-
-
-def alpha_eq22(p):
-    m0, m1, m2 = p.m
-    I0, I1, I2 = p.I
-    _, l1, l2 = p.l
-    _, r1, _ = p.r
-    M = m0 + m1 + m2
-    return np.array([
-        I0,  # Eq. 22a
-        I1 + l1**2 * m0 * m1 / M + m1 * m2 * r1**2 / M + m0 * m2 * (l1 + r1) ** 2 / M,  # Eq. 22b
-        I2 + m2 * (m0 + m1) * l2**2 / M,  # Eq. 22c
-        l2 * m1 * m2 * r1 / M + l2 * m0 * m2 * (l1 + r1) / M,  # Eq. 22d
-    ])
 
 
 def uvw_eq25(a, th):
