@@ -81,17 +81,29 @@ def _plan(m: Maneuver):
 _PAPER_B4_BOUNDS = (-100.0, 100.0)  # Section IV's scan range of b4
 
 
-def _active_doc(a) -> dict:
+_H_KINDS = ("h=+1", "h=-1")  # CM mount: |h| = 1 at w = theta1
+_V_KINDS = ("v=rho_max^2", "v=rho_min^2")  # any mount: v at an annulus edge at w = arg Z
+
+
+def _limit_doc(a, kinds=_H_KINDS) -> dict:
     d = {"kind": a.kind}
-    if a.kind in ("h=+1", "h=-1"):
+    if a.kind in kinds:
         d["w_deg"] = float(_deg(a.w))
     return d
 
 
-def _active_text(a) -> str:
-    if a.kind in ("h=+1", "h=-1"):
-        return f"{a.kind} at w = theta1 = {_deg(a.w):.2f} deg"
+def _limit_text(a, kinds=_H_KINDS, w_name="theta1") -> str:
+    if a.kind in kinds:
+        return f"{a.kind} at w = {w_name} = {_deg(a.w):.2f} deg"
     return a.kind
+
+
+def _active_doc(a) -> dict:
+    return _limit_doc(a)
+
+
+def _active_text(a) -> str:
+    return _limit_text(a)
 
 
 def _pair_text(lower, upper) -> str:
@@ -122,16 +134,11 @@ def _reach_doc(R, degree: int) -> dict:
 
 
 def _glim_doc(a) -> dict:
-    d = {"kind": a.kind}
-    if a.kind in ("v=rho_max^2", "v=rho_min^2"):
-        d["w_deg"] = float(_deg(a.w))
-    return d
+    return _limit_doc(a, _V_KINDS)
 
 
 def _glim_text(a) -> str:
-    if a.kind in ("v=rho_max^2", "v=rho_min^2"):
-        return f"{a.kind} at w = arg Z = {_deg(a.w):.2f} deg"
-    return a.kind
+    return _limit_text(a, _V_KINDS, "arg Z")
 
 
 def _greach_interval_doc(iv) -> dict:
