@@ -765,7 +765,8 @@ def _degree(text: str) -> int:
     return n
 
 
-def _number(opt: str):
+def _number(opt: str, positive: bool = False):
+    """argparse type: a real number (not nan); with positive, finite and > 0."""
     def parse(text: str) -> float:
         try:
             x = float(text)
@@ -773,6 +774,8 @@ def _number(opt: str):
             raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
         if math.isnan(x):
             raise argparse.ArgumentTypeError("must be a number, got nan")
+        if positive and not (math.isfinite(x) and x > 0):
+            raise argparse.ArgumentTypeError(f"must be finite and > 0, got {text}")
         return x
 
     parse.__name__ = opt
@@ -780,17 +783,7 @@ def _number(opt: str):
 
 
 def _positive(opt: str):
-    def parse(text: str) -> float:
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-        if not (math.isfinite(x) and x > 0):
-            raise argparse.ArgumentTypeError(f"must be finite and > 0, got {text}")
-        return x
-
-    parse.__name__ = opt
-    return parse
+    return _number(opt, positive=True)
 
 
 def _reach_bounds(args):
