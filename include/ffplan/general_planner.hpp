@@ -1052,7 +1052,6 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
 template <class Scalar>
 Result<GeneralPlan<Scalar>> plan_general_max_margin(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                                     const Vector3<Scalar>& theta_fin, Scalar T) {
-  using std::fabs;
   using R = Result<GeneralPlan<Scalar>>;
   const auto iv = b4_interval_general(params, theta_in, theta_fin);
   if (!iv) return R{{}, iv.status};
@@ -1060,16 +1059,8 @@ Result<GeneralPlan<Scalar>> plan_general_max_margin(const SystemParams<Scalar>& 
   if (I.empty) return R{{}, Status::error(ErrorCode::Unreachable, "no b4 passes the fold and sheet checks")};
   const auto A = detail::general_affine_h(params, theta_in, theta_fin);  // h(s) = h0(s) + hb(s) b4, exact
   if (!A) return R{{}, A.status};
-  auto peak = [&](Scalar b) {
-    const Range<Scalar> rr = range_on(detail::poly_axpy(b, A.value.hb, A.value.h0), Scalar(0), Scalar(1));
-    return fabs(rr.min) > fabs(rr.max) ? fabs(rr.min) : fabs(rr.max);
-  };
   const Scalar width = I.hi - I.lo, lo = I.lo + Scalar(0.05) * width, hi = I.hi - Scalar(0.05) * width;
-  const Scalar bs = detail::golden_max([&](Scalar b) { return -peak(b); }, lo, hi);
-  const Scalar best = peak(bs), tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon();
-  auto flat = [&](Scalar b) { return peak(b) <= best + tol; };
-  const Scalar b1 = detail::bisect_boundary(flat, bs, lo), b2 = detail::bisect_boundary(flat, bs, hi);
-  R r = plan_general(params, theta_in, theta_fin, T, (b1 + b2) / Scalar(2));
+  R r = plan_general(params, theta_in, theta_fin, T, detail::least_peak_b4(A.value.h0, A.value.hb, lo, hi));
   if (r) return r;
   R r2 = plan_general(params, theta_in, theta_fin, T, (I.lo + I.hi) / Scalar(2));
   return r2 ? r2 : r;

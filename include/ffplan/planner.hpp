@@ -69,11 +69,6 @@ struct PlanState {
 
 namespace detail {
 
-template <class Scalar>
-bool finite3(const Vector3<Scalar>& x) {
-  return all_finite(x);
-}
-
 // Eq. 30 solved in closed form: the cubic Hermite interpolant of (u, du/dw = -v) at both ends,
 // plus the free part (w - w_in)^2 (w - w_fin)^2 * sum_k e_k (w - w_mid)^k, which leaves all four
 // end conditions untouched. Returned as a polynomial in s = (w - w_in) / dw.
@@ -125,8 +120,8 @@ Result<Plan<Scalar>> plan_with_shape(const SystemParams<Scalar>& params, const V
     return make_error<P>(ErrorCode::DurationInvalid, "duration T must be finite and > 0 s");
   if (!(T >= Scalar(kMinDuration) && T <= Scalar(kMaxDuration)))
     return make_error<P>(ErrorCode::DurationInvalid, "duration T must be in [1e-6, 1e9] s");
-  if (!detail::finite3(theta_in)) return make_error<P>(ErrorCode::AngleNotFinite, "theta_in must be finite");
-  if (!detail::finite3(theta_fin)) return make_error<P>(ErrorCode::AngleNotFinite, "theta_fin must be finite");
+  if (!detail::all_finite(theta_in)) return make_error<P>(ErrorCode::AngleNotFinite, "theta_in must be finite");
+  if (!detail::all_finite(theta_fin)) return make_error<P>(ErrorCode::AngleNotFinite, "theta_fin must be finite");
   if (!detail::angles_in_range(theta_in))
     return make_error<P>(ErrorCode::AngleOutOfRange, "theta_in must be within +-1e4 rad");
   if (!detail::angles_in_range(theta_fin))

@@ -206,6 +206,23 @@ Scalar bisect_boundary(Pred inside, Scalar a, Scalar b) {
   return a;
 }
 
+/// The b4 in [lo, hi] of the least peak |h| = max_s |h0(s) + hb(s) b4| (convex in b4): golden section,
+/// then the middle of the flat top (a whole sub-interval attains the minimum when an end value of h sets it).
+template <class Scalar>
+Scalar least_peak_b4(const PlanPoly<Scalar>& h0, const PlanPoly<Scalar>& hb, Scalar lo, Scalar hi) {
+  using std::fabs;
+  auto peak = [&](Scalar b) {
+    const Range<Scalar> r = range_on(poly_axpy(b, hb, h0), Scalar(0), Scalar(1));
+    return fabs(r.min) > fabs(r.max) ? fabs(r.min) : fabs(r.max);
+  };
+  const Scalar bs = golden_max([&](Scalar b) { return -peak(b); }, lo, hi);
+  const Scalar best = peak(bs);
+  const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon();
+  auto flat = [&](Scalar b) { return peak(b) <= best + tol; };
+  const Scalar b1 = bisect_boundary(flat, bs, lo), b2 = bisect_boundary(flat, bs, hi);
+  return (b1 + b2) / Scalar(2);
+}
+
 template <class Scalar>
 Status check_bounds(const B4Bounds<Scalar>& b) {
   using std::isnan;
@@ -350,19 +367,10 @@ Result<MarginChoice<Scalar>> max_margin_b4(const SystemParams<Scalar>& params, c
                                             "attitude is outside the reachable interval");
   const auto A = affine_h(params, theta_in, theta_fin(1), theta_fin(2)).value;
   const PlanPoly<Scalar> N = detail::poly_axpy(theta_fin(0), A.hx, A.h0);
-  auto peak = [&](Scalar b) {
-    const Range<Scalar> r = range_on(detail::poly_axpy(b, A.hb, N), Scalar(0), Scalar(1));
-    return fabs(r.min) > fabs(r.max) ? fabs(r.min) : fabs(r.max);
-  };
-  const Scalar lo = bi.value.lo, hi = bi.value.hi;
-  const Scalar bs = detail::golden_max([&](Scalar b) { return -peak(b); }, lo, hi);
-  const Scalar best = peak(bs);
-  const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon();
-  auto flat = [&](Scalar b) { return peak(b) <= best + tol; };
-  const Scalar b1 = detail::bisect_boundary(flat, bs, lo), b2 = detail::bisect_boundary(flat, bs, hi);
   MarginChoice<Scalar> mc;
-  mc.b4 = (b1 + b2) / Scalar(2);
-  mc.margin = Scalar(1) - peak(mc.b4);
+  mc.b4 = detail::least_peak_b4(N, A.hb, bi.value.lo, bi.value.hi);
+  const Range<Scalar> r = range_on(detail::poly_axpy(mc.b4, A.hb, N), Scalar(0), Scalar(1));
+  mc.margin = Scalar(1) - (fabs(r.min) > fabs(r.max) ? fabs(r.min) : fabs(r.max));
   mc.feasible = bi.value;
   return make_result(mc);
 }

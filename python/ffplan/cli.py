@@ -81,40 +81,33 @@ def _plan(m: Maneuver):
 _PAPER_B4_BOUNDS = (-100.0, 100.0)  # Section IV's scan range of b4
 
 
-_H_KINDS = ("h=+1", "h=-1")  # CM mount: |h| = 1 at w = theta1
-_V_KINDS = ("v=rho_max^2", "v=rho_min^2")  # any mount: v at an annulus edge at w = arg Z
+# Limits located on the path, and what w is there: CM mount |h| = 1 at w = theta1; any mount v at an
+# annulus edge at w = arg Z. Other limits (b4 bounds, folds, other sheet) have no w.
+_W_NAME = {"h=+1": "theta1", "h=-1": "theta1", "v=rho_max^2": "arg Z", "v=rho_min^2": "arg Z"}
 
 
-def _limit_doc(a, kinds=_H_KINDS) -> dict:
+def _limit_doc(a) -> dict:
     d = {"kind": a.kind}
-    if a.kind in kinds:
+    if a.kind in _W_NAME:
         d["w_deg"] = float(_deg(a.w))
     return d
 
 
-def _limit_text(a, kinds=_H_KINDS, w_name="theta1") -> str:
-    if a.kind in kinds:
-        return f"{a.kind} at w = {w_name} = {_deg(a.w):.2f} deg"
+def _limit_text(a) -> str:
+    if a.kind in _W_NAME:
+        return f"{a.kind} at w = {_W_NAME[a.kind]} = {_deg(a.w):.2f} deg"
     return a.kind
 
 
-def _active_doc(a) -> dict:
-    return _limit_doc(a)
-
-
-def _active_text(a) -> str:
-    return _limit_text(a)
-
-
 def _pair_text(lower, upper) -> str:
-    a, b = _active_text(lower), _active_text(upper)
+    a, b = _limit_text(lower), _limit_text(upper)
     return a if a == b else f"{a} and {b}"
 
 
 def _interval_doc(iv) -> dict | None:
     if iv is None:
         return None
-    return {"lo": iv.lo, "hi": iv.hi, "at_lo": _active_doc(iv.at_lo), "at_hi": _active_doc(iv.at_hi)}
+    return {"lo": iv.lo, "hi": iv.hi, "at_lo": _limit_doc(iv.at_lo), "at_hi": _limit_doc(iv.at_hi)}
 
 
 def _bounds_doc(bounds):
@@ -128,22 +121,14 @@ def _reach_doc(R, degree: int) -> dict:
         d["hi_deg"] = float(_deg(R.hi))
         d["width_deg"] = float(_deg(R.hi - R.lo))
         for key, end in (("at_lo", R.at_lo), ("at_hi", R.at_hi)):
-            d[key] = {"theta0_deg": float(_deg(end.theta0)), "b4": end.b4, "lower": _active_doc(end.lower),
-                      "upper": _active_doc(end.upper)}
+            d[key] = {"theta0_deg": float(_deg(end.theta0)), "b4": end.b4, "lower": _limit_doc(end.lower),
+                      "upper": _limit_doc(end.upper)}
     return d
 
 
-def _glim_doc(a) -> dict:
-    return _limit_doc(a, _V_KINDS)
-
-
-def _glim_text(a) -> str:
-    return _limit_text(a, _V_KINDS, "arg Z")
-
-
 def _greach_interval_doc(iv) -> dict:
-    return {"lo_deg": float(_deg(iv.lo)), "hi_deg": float(_deg(iv.hi)), "at_lo": _glim_doc(iv.at_lo),
-            "at_hi": _glim_doc(iv.at_hi), "b4_mid": iv.b4_mid}
+    return {"lo_deg": float(_deg(iv.lo)), "hi_deg": float(_deg(iv.hi)), "at_lo": _limit_doc(iv.at_lo),
+            "at_hi": _limit_doc(iv.at_hi), "b4_mid": iv.b4_mid}
 
 
 def _greach_doc(R) -> dict:
@@ -157,8 +142,8 @@ def _greach_doc(R) -> dict:
 def _gb4_doc(iv) -> dict | None:
     if iv is None:
         return None
-    return {"lo": iv.lo, "hi": iv.hi, "at_lo": _glim_doc(iv.at_lo), "at_hi": _glim_doc(iv.at_hi),
-            "v_lo": iv.v_lo, "v_hi": iv.v_hi, "v_at_lo": _glim_doc(iv.v_at_lo), "v_at_hi": _glim_doc(iv.v_at_hi),
+    return {"lo": iv.lo, "hi": iv.hi, "at_lo": _limit_doc(iv.at_lo), "at_hi": _limit_doc(iv.at_hi),
+            "v_lo": iv.v_lo, "v_hi": iv.v_hi, "v_at_lo": _limit_doc(iv.v_at_lo), "v_at_hi": _limit_doc(iv.v_at_hi),
             "samples_ok": iv.samples_ok, "samples": iv.samples}
 
 
@@ -504,8 +489,8 @@ def run_reach_general(m: Maneuver, *, degrees: list[int], bounds, as_json: bool,
                                  ("v-domain only", R.v_intervals, "(necessary condition, exact per point)")):
             print(f"  {label} {note}:")
             for x in ivs:
-                print(f"    theta0_fin in ({_deg(x.lo):.3f}, {_deg(x.hi):.3f}) deg   [low end: {_glim_text(x.at_lo)}; "
-                      f"high end: {_glim_text(x.at_hi)}]")
+                print(f"    theta0_fin in ({_deg(x.lo):.3f}, {_deg(x.hi):.3f}) deg   [low end: {_limit_text(x.at_lo)}; "
+                      f"high end: {_limit_text(x.at_hi)}]")
         if R.truncated:
             print("    (more components exist than are reported)")
     g0 = i["goal_theta0_fin_deg"]
@@ -745,24 +730,22 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"error: {message}\n")
 
 
-def _samples(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if n < 2 or n > 1_000_000:
-        raise argparse.ArgumentTypeError(f"must be in 2..1000000, got {n}")
-    return n
+def _int_in(lo: int, hi: int, what: str = ""):
+    """argparse type: an integer in lo..hi."""
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if n < lo or n > hi:
+            raise argparse.ArgumentTypeError(f"{what}must be in {lo}..{hi}, got {n}")
+        return n
+
+    return parse
 
 
-def _degree(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if n < 4 or n > 11:
-        raise argparse.ArgumentTypeError(f"the degree of u(w) must be in 4..11, got {n}")
-    return n
+_samples = _int_in(2, 1_000_000)
+_degree = _int_in(4, 11, "the degree of u(w) ")
 
 
 def _number(opt: str, positive: bool = False):
