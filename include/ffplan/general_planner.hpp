@@ -50,6 +50,7 @@ constexpr int kFoldRefine = 32;
 /// A planned rest-to-rest maneuver for any mount point. Plain data (about 7 kB): copy, store, evaluate anywhere.
 template <class Scalar>
 struct GeneralPlan {
+  bool valid = false;  ///< true once made by a planner (a default-constructed plan is not evaluable)
   PlanMethod method = PlanMethod::Analytic;
   SystemParams<Scalar> params;
   GeneralCoefficients<Scalar> c{};  ///< transform constants (valid when has_transform)
@@ -84,6 +85,11 @@ struct GeneralPlan {
   Vector3<Scalar> knots[kGeneralKnots];
 
   Scalar b4() const { return shape[0]; }
+  /// The timing law: quintic for the analytic route (Eq. 17a), linear for the numeric one (its joint path in
+  /// s = t / T starts and ends at rest by construction).
+  TimingLaw<Scalar> timing() const {
+    return TimingLaw<Scalar>{method == PlanMethod::Numeric ? TimingKind::Linear : TimingKind::Quintic, T};
+  }
   /// min over the path of 1 - |h|: how far v stays from the annulus edges (Analytic only).
   Scalar margin() const {
     using std::fabs;
@@ -125,7 +131,7 @@ Status general_setup(GeneralPlan<Scalar>& pl, const SystemParams<Scalar>& params
   const Status sc = general_common_checks(params, theta_in, theta_fin, T);
   if (!sc) return sc;
   if (n_e < 1 || n_e > kMaxShape)
-    return Status::error(ErrorCode::ShapeNotFinite, "the number of free shape coefficients must be 1..8");
+    return Status::error(ErrorCode::DegreeInvalid, "the degree of u(w) must be between 4 and 11 (1..8 free coefficients)");
   for (int i = 0; i < n_e; ++i)
     if (!isfinite(e[i])) return Status::error(ErrorCode::ShapeNotFinite, "b4 (free shape coefficient) must be finite");
   if (w_turns < -1000 || w_turns > 1000)
@@ -172,7 +178,10 @@ Status general_setup(GeneralPlan<Scalar>& pl, const SystemParams<Scalar>& params
     return Status::error(ErrorCode::JointDoesNotMove,
                          "arg Z of the start and the goal differ by less than 1e-9 rad (and w_turns = 0): w = arg Z "
                          "must move for the polynomial planner");
-  pl.g_s = g_in_s(pl.u_in, pl.u_fin, pl.v_in, pl.v_fin, dw, e, n_e);  // Eqs. 28, 30 (Hermite + bump)
+  // Eqs. 28, 30 (Hermite + bump), built relative to u_in with u_fin - u_in from angle differences.
+  const Vector3<Scalar> dth = theta_fin - theta_in;
+  pl.g_s = g_in_s(c.e0 * dth(0) + c.e1 * dth(1) + c.e2 * dth(2), -pl.v_in * dw, -pl.v_fin * dw, dw, e, n_e);
+  pl.g_s.c[0] += pl.u_in;
   pl.v_s = pl.g_s.derivative();                                      // Eq. 17c: v = -dg/dw = -(dg/ds) / dw
   for (int i = 0; i < pl.v_s.n; ++i) pl.v_s.c[i] *= Scalar(-1) / dw;
   pl.v_mid = (c.v_max() + c.v_min()) / Scalar(2);
@@ -244,26 +253,49 @@ Status general_continue(GeneralPlan<Scalar>& pl) {
                          "the continuation from theta_in ends at another configuration with the goal's (u, v, w): "
                          "the goal is not reachable with this shape on this sheet");
   pl.knots[kGeneralKnots - 1] = pl.theta_fin;  // equal to within kSheetTolerance; exact end value
+  pl.valid = true;
   return Status::success();
 }
 
 }  // namespace detail
 
+/// What a general-mount planner found on its way, success or not (the explicit diagnostics of a refusal).
+template <class Scalar>
+struct GeneralDiagnostics {
+  bool has_v_range = false;     ///< v_range was computed (the path got as far as the v-domain test)
+  Range<Scalar> v_range{};      ///< exact min / max of v on the path; arg_min / arg_max are w values
+  Scalar v_min = 0, v_max = 0;  ///< the open annulus (rho_min^2, rho_max^2) v must stay in
+  Scalar min_fold_distance = 1; ///< smallest general_fold_distance met by the continuation
+  Scalar end_mismatch = 0;      ///< |theta(end of continuation) - theta_fin|_inf, rad
+  Scalar residual = 0;          ///< numeric planner: theta_0(T) - theta_0_fin, rad
+  int iterations = 0;           ///< numeric planner: Gauss-Newton iterations
+};
+
 // The polynomial planner (Eqs. 17, 28-30) for any mount point, with the derived transform. e[0..n_e) are the free
 // shape coefficients (e[0] = b4); w_fin is the representative of arg Z(theta_fin) closest to w_in = arg Z(theta_in)
-// in (-pi, pi], plus 2 pi w_turns. On HOutOfRange, SingularJacobian, NoConvergence and GoalOnOtherSheet the value
-// still holds the (partial) plan for diagnostics; it must not be evaluated.
+// in (-pi, pi], plus 2 pi w_turns. A failed Result carries no plan; what the planner found is written to *diag.
 template <class Scalar>
 Result<GeneralPlan<Scalar>> plan_general_with_shape(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                                     const Vector3<Scalar>& theta_fin, Scalar T, const Scalar* e,
-                                                    int n_e, int w_turns = 0) {
+                                                    int n_e, int w_turns = 0,
+                                                    GeneralDiagnostics<Scalar>* diag = nullptr) {
   Result<GeneralPlan<Scalar>> out;
   out.status = detail::general_setup(out.value, params, theta_in, theta_fin, T, e, n_e, w_turns);
-  if (!out.status) {
-    if (out.code() != ErrorCode::HOutOfRange) out.value = GeneralPlan<Scalar>{};
-    return out;
+  if (out.status || out.code() == ErrorCode::HOutOfRange) {
+    if (diag) {
+      diag->has_v_range = true;
+      diag->v_range = out.value.v_range;
+      diag->v_min = out.value.c.v_min();
+      diag->v_max = out.value.c.v_max();
+    }
   }
-  out.status = detail::general_continue(out.value);
+  if (out.status) out.status = detail::general_continue(out.value);
+  if (out.status) out.status = detail::check_endpoints(out.value);
+  if (diag && out.value.has_transform) {
+    diag->min_fold_distance = out.value.min_fold_distance;
+    diag->end_mismatch = out.value.end_mismatch;
+  }
+  if (!out.status) out.value = GeneralPlan<Scalar>{};
   return out;
 }
 
@@ -421,14 +453,15 @@ struct NumericOptions {
 template <class Scalar>
 Result<GeneralPlan<Scalar>> plan_numeric(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                          const Vector3<Scalar>& theta_fin, Scalar T,
-                                         const NumericOptions<Scalar>& opt = NumericOptions<Scalar>{}) {
+                                         const NumericOptions<Scalar>& opt = NumericOptions<Scalar>{},
+                                         GeneralDiagnostics<Scalar>* diag = nullptr) {
   using std::fabs;
   using std::isfinite;
   using R = Result<GeneralPlan<Scalar>>;
   const Status sc = detail::general_common_checks(params, theta_in, theta_fin, T);
   if (!sc) return R{{}, sc};
   if (opt.n_shape < 1 || opt.n_shape > kNumericMaxShape)
-    return make_error<GeneralPlan<Scalar>>(ErrorCode::ShapeNotFinite, "NumericOptions::n_shape must be 1..4");
+    return make_error<GeneralPlan<Scalar>>(ErrorCode::OptionInvalid, "NumericOptions::n_shape must be 1..4");
   if (opt.max_iterations < 1 || !(opt.tolerance > Scalar(0)) || !isfinite(opt.tolerance) ||
       !(opt.max_step > Scalar(0)) || !isfinite(opt.max_step))
     return make_error<GeneralPlan<Scalar>>(ErrorCode::ToleranceInvalid,
@@ -530,10 +563,18 @@ Result<GeneralPlan<Scalar>> plan_numeric(const SystemParams<Scalar>& params, con
     const Scalar t0 = theta_in(0) + th0[kk];
     pl.knots[kk] = Vector3<Scalar>(t0, t0 + q(0), t0 + q(0) + q(1));
   }
+  if (diag) {
+    diag->residual = r;
+    diag->iterations = it;
+  }
   if (!(fabs(r) <= opt.tolerance))
-    return R{pl, Status::error(ErrorCode::NoConvergence,
-                               "the numeric planner did not reach theta0_fin (Gauss-Newton on the shape terms stalled "
-                               "or ran out of iterations): try more shape terms or a longer joint motion")};
+    return make_error<GeneralPlan<Scalar>>(ErrorCode::NoConvergence,
+                                           "the numeric planner did not reach theta0_fin (Gauss-Newton on the shape "
+                                           "terms stalled or ran out of iterations): try more shape terms or a longer "
+                                           "joint motion");
+  pl.valid = true;
+  const Status se = detail::check_endpoints(pl);
+  if (!se) return forward_error<GeneralPlan<Scalar>>(se);
   return make_result(pl);
 }
 
@@ -552,10 +593,9 @@ void numeric_path_of(const GeneralPlan<Scalar>& pl, NumericPath<Scalar>& P) {
 }
 
 template <class Scalar>
-Result<PlanState<Scalar>> evaluate_numeric(const GeneralPlan<Scalar>& pl, Scalar t, Scalar tc) {
+PathPoint<Scalar> evaluate_path_numeric(const GeneralPlan<Scalar>& pl, Scalar s) {
   NumericPath<Scalar> P;
   numeric_path_of(pl, P);
-  const Scalar s = tc / pl.T;
   int kk = static_cast<int>(s * Scalar(kGeneralKnots - 1));
   if (kk > kGeneralKnots - 2) kk = kGeneralKnots - 2;
   if (kk < 0) kk = 0;
@@ -579,26 +619,20 @@ Result<PlanState<Scalar>> evaluate_numeric(const GeneralPlan<Scalar>& pl, Scalar
   eq3_coefficients(pl.k, q, a, da);
   const Scalar phi = -a.dot(q1);                          // d theta_0 / ds (Eq. 3)
   const Scalar dphi = -(q1.dot(da * q1)) - a.dot(q2);     // d phi / ds: -sum_ri da_r/dq_i q_i' q_r' - a . q''
-  PlanState<Scalar> st;
-  st.t = t;
-  const Scalar iT = Scalar(1) / pl.T;
-  st.q = q;
-  st.q_dot = q1 * iT;
-  st.q_ddot = q2 * iT * iT;
-  const Scalar th0_t = phi * iT, th0_tt = dphi * iT * iT;
-  st.theta << th0, th0 + q(0), th0 + q(0) + q(1);
-  st.theta_dot << th0_t, th0_t + st.q_dot(0), th0_t + st.q_dot(0) + st.q_dot(1);
-  st.theta_ddot << th0_tt, th0_tt + st.q_ddot(0), th0_tt + st.q_ddot(0) + st.q_ddot(1);
+  PathPoint<Scalar> p;
+  p.s = s;
+  p.theta << th0, th0 + q(0), th0 + q(0) + q(1);
+  p.theta_s << phi, phi + q1(0), phi + q1(0) + q1(1);
+  p.theta_ss << dphi, dphi + q2(0), dphi + q2(0) + q2(1);
   if (pl.has_transform) {
-    const Vector3<Scalar> x = general_forward(pl.c, st.theta);
-    st.u = x(0);
-    st.v = x(1);
-    st.w = x(2);
+    const Vector3<Scalar> x = general_forward(pl.c, p.theta);
+    p.u = x(0);
+    p.v = x(1);
+    p.w = x(2);
     const Scalar vm = (pl.c.v_max() + pl.c.v_min()) / Scalar(2), vh = (pl.c.v_max() - pl.c.v_min()) / Scalar(2);
-    st.h = (st.v - vm) / vh;
+    p.h = (p.v - vm) / vh;
   }
-  st.tau = joint_torques(pl.k, st.q, st.q_dot, st.q_ddot);  // Eq. 1
-  return make_result(st);
+  return p;
 }
 
 }  // namespace detail
@@ -613,26 +647,26 @@ Result<PlanState<Scalar>> evaluate_numeric(const GeneralPlan<Scalar>& pl, Scalar
 // Z_ddot = e^{iw} (rho_ddot - rho w_dot^2 + i (2 rho_dot w_dot + rho w_ddot)). Torques by Eq. 1 (valid for any r0).
 // Numeric plans: q(t) analytic, theta_0 from the stored knot values plus a Gauss-Legendre sub-panel, rates from Eq. 3.
 template <class Scalar>
-Result<PlanState<Scalar>> evaluate_general(const GeneralPlan<Scalar>& pl, Scalar t) {
+Result<PathPoint<Scalar>> evaluate_path(const GeneralPlan<Scalar>& pl, Scalar s) {
   using std::cos;
   using std::isfinite;
   using std::sin;
   using std::sqrt;
-  using Out = PlanState<Scalar>;
-  if (!isfinite(t)) return make_error<Out>(ErrorCode::TimeNotFinite, "time t must be finite");
-  const Scalar tc = t < Scalar(0) ? Scalar(0) : (t > pl.T ? pl.T : t);
-  if (pl.method == PlanMethod::Numeric) return detail::evaluate_numeric(pl, t, tc);
+  using Out = PathPoint<Scalar>;
+  if (!pl.valid) return make_error<Out>(ErrorCode::PlanInvalid, "the plan was not made by a planner");
+  if (!isfinite(s)) return make_error<Out>(ErrorCode::TimeNotFinite, "path parameter s must be finite");
+  if (s < Scalar(0)) s = Scalar(0);
+  if (s > Scalar(1)) s = Scalar(1);
+  if (pl.method == PlanMethod::Numeric) return make_result(detail::evaluate_path_numeric(pl, s));
   const GeneralCoefficients<Scalar>& c = pl.c;
-  Scalar sd[4];
-  QuinticTiming<Scalar>::eval(tc / pl.T, sd);  // Eq. 17a
-  const Scalar dw = pl.w_fin - pl.w_in, s = sd[0];
-  const Scalar w = pl.w_in + dw * s, w_t = dw * sd[1] / pl.T, w_tt = dw * sd[2] / (pl.T * pl.T);
+  // Derivatives with respect to s: w_s = dw, w_ss = 0 (Eq. 17a without its timing law).
+  const Scalar dw = pl.w_fin - pl.w_in;
+  const Scalar w = pl.w_in + dw * s, w_t = dw, w_tt = Scalar(0);
   Scalar G[4];
   pl.g_s.eval_derivatives(s, G);
-  const Scalar g_w = G[1] / dw, g_ww = G[2] / (dw * dw), g_www = G[3] / (dw * dw * dw);
-  const Scalar u = G[0], v = -g_w;  // Eq. 17c
-  const Scalar u_t = g_w * w_t, u_tt = g_ww * w_t * w_t + g_w * w_tt;
-  const Scalar v_t = -g_ww * w_t, v_tt = -g_www * w_t * w_t - g_ww * w_tt;
+  const Scalar u = G[0], v = -G[1] / dw;  // Eq. 17c
+  const Scalar u_t = G[1], u_tt = G[2];
+  const Scalar v_t = -G[2] / dw, v_tt = -G[3] / dw;
   int kk = static_cast<int>(s * Scalar(kGeneralKnots - 1) + Scalar(0.5));
   if (kk < 0) kk = 0;
   if (kk > kGeneralKnots - 1) kk = kGeneralKnots - 1;
@@ -643,7 +677,7 @@ Result<PlanState<Scalar>> evaluate_general(const GeneralPlan<Scalar>& pl, Scalar
     th = pl.theta_fin;
   } else {
     const auto sol = general_inverse(c, u, v, w, pl.knots[kk]);
-    if (!sol) return {{}, sol.status};
+    if (!sol) return forward_error<Out>(sol.status);
     th = sol.value;
     const Scalar det = general_cartesian_jacobian(c, th).determinant();
     if ((det > Scalar(0) ? 1 : -1) != pl.det_sign || (th - pl.knots[kk]).cwiseAbs().maxCoeff() > Scalar(0.5))
@@ -653,8 +687,8 @@ Result<PlanState<Scalar>> evaluate_general(const GeneralPlan<Scalar>& pl, Scalar
   const Scalar rho = sqrt(v), rho_t = v_t / (Scalar(2) * rho);
   const Scalar rho_tt = (v_tt - Scalar(2) * rho_t * rho_t) / (Scalar(2) * rho);
   const Scalar cw = cos(w), sw = sin(w);
-  const Scalar zr = rho_t, zi = rho * w_t;  // e^{-iw} Z_dot
-  const Scalar ar = rho_tt - rho * w_t * w_t, ai = Scalar(2) * rho_t * w_t + rho * w_tt;  // e^{-iw} Z_ddot
+  const Scalar zr = rho_t, zi = rho * w_t;  // e^{-iw} Z_s
+  const Scalar ar = rho_tt - rho * w_t * w_t, ai = Scalar(2) * rho_t * w_t + rho * w_tt;  // e^{-iw} Z_ss
   const Matrix3<Scalar> Jc = general_cartesian_jacobian(c, th);
   if (!(general_fold_distance(c, th) > general_singular_tolerance<Scalar>()))
     return make_error<Out>(ErrorCode::SingularJacobian, "the plan is on a fold here: rates undefined");
@@ -668,20 +702,29 @@ Result<PlanState<Scalar>> evaluate_general(const GeneralPlan<Scalar>& pl, Scalar
   }
   const Vector3<Scalar> rhs2(u_tt, cw * ar - sw * ai + cx, sw * ar + cw * ai + cy);
   const Vector3<Scalar> thdd = lu.solve(rhs2);
-  PlanState<Scalar> st;
-  st.t = t;
-  st.u = u;
-  st.v = v;
-  st.w = w;
-  st.h = (v - pl.v_mid) / pl.v_half;
-  st.theta = th;
-  st.theta_dot = thd;
-  st.theta_ddot = thdd;
-  st.q = relative_angles(th);
-  st.q_dot = relative_angles(thd);
-  st.q_ddot = relative_angles(thdd);
-  st.tau = joint_torques(pl.k, st.q, st.q_dot, st.q_ddot);  // Eq. 1
-  return make_result(st);
+  PathPoint<Scalar> p;
+  p.s = s;
+  p.u = u;
+  p.v = v;
+  p.w = w;
+  p.h = (v - pl.v_mid) / pl.v_half;
+  p.theta = th;
+  p.theta_s = thd;
+  p.theta_ss = thdd;
+  return make_result(p);
+}
+
+/// State at time t (clamped to [0, T]) of a GeneralPlan: its path through its timing law (quintic for the
+/// analytic route, Eq. 17a; linear for the numeric route, whose joint path already starts and ends at rest).
+template <class Scalar>
+Result<PlanState<Scalar>> evaluate_general(const GeneralPlan<Scalar>& pl, Scalar t) {
+  using std::isfinite;
+  if (!pl.valid) return make_error<PlanState<Scalar>>(ErrorCode::PlanInvalid, "the plan was not made by a planner");
+  if (!isfinite(t)) return make_error<PlanState<Scalar>>(ErrorCode::TimeNotFinite, "time t must be finite");
+  const TimingPoint<Scalar> tp = pl.timing().at(t);
+  const auto p = evaluate_path(pl, tp.s);
+  if (!p) return forward_error<PlanState<Scalar>>(p.status);
+  return make_result(state_from(pl.k, p.value, tp, t));
 }
 
 /// Peak magnitudes over a general plan, from n uniform samples (same struct as the CM planner's peaks()).
@@ -835,7 +878,7 @@ Result<GeneralB4Interval<Scalar>> b4_interval_general(const SystemParams<Scalar>
   const Status sb = detail::check_bounds(bounds);
   if (!sb) return {{}, sb};
   if (n_samples < 3 || n_samples > 1025)
-    return make_error<Out>(ErrorCode::BoundsInvalid, "n_samples must be in [3, 1025]");
+    return make_error<Out>(ErrorCode::OptionInvalid, "n_samples must be in [3, 1025]");
   const auto A = detail::general_affine_h(params, theta_in, theta_fin);
   if (!A) return {{}, A.status};
   const detail::BSlice<Scalar> b = detail::b_slice(A.value, Scalar(0), bounds);
@@ -983,7 +1026,7 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
   using Out = GeneralReachability<Scalar>;
   const Status sb = detail::check_bounds(bounds);
   if (!sb) return {{}, sb};
-  if (n_grid < 16 || n_grid > 20000) return make_error<Out>(ErrorCode::BoundsInvalid, "n_grid must be in [16, 20000]");
+  if (n_grid < 16 || n_grid > 20000) return make_error<Out>(ErrorCode::OptionInvalid, "n_grid must be in [16, 20000]");
   const auto cr = general_coefficients(params);
   if (!cr) return {{}, cr.status};
   const Status sc = detail::general_common_checks(params, theta_in, Vector3<Scalar>(Scalar(0), theta1_fin, theta2_fin),

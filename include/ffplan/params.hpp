@@ -74,15 +74,15 @@ Status SystemParams<Scalar>::validate() const {
     for (int i = 0; i < 3; ++i) {
       const Scalar x = (*groups[g])(i);
       const int field = 3 * g + i;
-      if (!isfinite(x)) return Status::error(ErrorCode::ParamNotFinite, detail::kParamMessages[field][0]);
+      if (!isfinite(x)) return Status::error(ErrorCode::ParamNotFinite, detail::kParamMessages[field][0], field);
       if (g == 0 && !(x > Scalar(0)))
-        return Status::error(ErrorCode::MassNotPositive, detail::kParamMessages[field][1]);
+        return Status::error(ErrorCode::MassNotPositive, detail::kParamMessages[field][1], field);
       if (g == 1 && !(x > Scalar(0)))
-        return Status::error(ErrorCode::InertiaNotPositive, detail::kParamMessages[field][1]);
+        return Status::error(ErrorCode::InertiaNotPositive, detail::kParamMessages[field][1], field);
       if (g >= 2 && x < Scalar(0))
-        return Status::error(ErrorCode::LengthNegative, detail::kParamMessages[field][1]);
+        return Status::error(ErrorCode::LengthNegative, detail::kParamMessages[field][1], field);
       const bool in_range = g < 2 ? (x >= Scalar(1e-12) && x <= Scalar(1e12)) : (x <= Scalar(1e6));
-      if (!in_range) return Status::error(ErrorCode::ParamOutOfRange, detail::kParamMessages[field][2]);
+      if (!in_range) return Status::error(ErrorCode::ParamOutOfRange, detail::kParamMessages[field][2], field);
     }
   }
   return Status::success();

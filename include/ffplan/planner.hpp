@@ -4,8 +4,12 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
+#include <type_traits>
 
 #include "ffplan/dynamics.hpp"
+#include "ffplan/path.hpp"
+#include "ffplan/timing.hpp"
 #include "ffplan/polynomial.hpp"
 #include "ffplan/status.hpp"
 #include "ffplan/transform.hpp"
@@ -28,25 +32,34 @@ constexpr double kHLimit = 1.0 - 1e-10;
 template <class Scalar>
 using PlanPoly = Polynomial<Scalar, kPolyCap>;
 
-/// A planned rest-to-rest maneuver. Plain data: copy it, store it, evaluate it anywhere.
+/// Largest |theta(T) - theta_fin|_inf (and |theta(0) - theta_in|_inf) a planner may return, rad: every plan is
+/// checked against its goal before it is returned (GoalMissed otherwise).
+constexpr double kGoalTolerance = 1e-9;
+
+/// The geometric path of the CM-mount planner (Eqs. 28-31), without timing: w = theta_1 runs from w_in
+/// to w_fin as s = (w - w_in) / (w_fin - w_in) runs over [0, 1], u = u_in + g_s(s), v = -du/dw, and the
+/// joints follow from the inverse transform (Eq. 26). Plain data.
 template <class Scalar>
-struct Plan {
+struct CmPath {
+  bool valid = false;  ///< true once made by a planner (a default-constructed path is not evaluable)
   SystemParams<Scalar> params;
   CmCoefficients<Scalar> alpha{};
   InertiaConstants<Scalar> k{};
-  Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< (theta_0, theta_1, theta_2) at t = 0
-  Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();  ///< requested goal at t = T
-  Scalar T = Scalar(1);                                 ///< duration, s
+  Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< (theta_0, theta_1, theta_2) at s = 0
+  Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();  ///< requested goal at s = 1
   Branch branch{};                                      ///< inverse branch used throughout
   Scalar w_in = 0, w_fin = 0, u_in = 0, u_fin = 0, v_in = 0, v_fin = 0;  ///< end values, Eq. 25
+  Scalar phi_in = 0;   ///< sign * arccos(h_in): theta_2 - theta_1 - 2 pi turns at the start
   Scalar shape[kMaxShape] = {};  ///< free coefficients; shape[0] is b_4 of Eq. 28
   int n_shape = 1;               ///< number of free coefficients in use (degree of u(w) = 3 + n_shape)
-  PlanPoly<Scalar> g_s;  ///< u as a polynomial in s = (w - w_in) / (w_fin - w_in)
+  PlanPoly<Scalar> g_s;  ///< u~ - u~_in in s, u~ = u + alpha1 w (relative to the start: u itself can be huge)
   PlanPoly<Scalar> h_s;  ///< h (Eq. 31) as a polynomial in s
-  PlanPoly<Scalar> b;    ///< u = sum b_i w^i (Eq. 28): b_0..b_3 from Eq. 30, b_4 free
+  PlanPoly<Scalar> b;    ///< u = sum b_i w^i (Eq. 28): b_0..b_3 from Eq. 30, b_4 free (for display)
   Range<Scalar> h_range{};  ///< exact min / max of h over the path; arg_min / arg_max are w values
 
+  /// Degree of u(w).
   int degree() const { return 3 + n_shape; }
+  /// The paper's free coefficient b_4.
   Scalar b4() const { return shape[0]; }
   /// min over w of 1 - |h(w)|: how far the path stays from a stretched or folded arm.
   Scalar margin() const {
@@ -56,32 +69,31 @@ struct Plan {
   }
 };
 
-/// The state of a plan at one time: absolute and relative angles with two derivatives,
-/// the transform variables, h and the joint torques of Eq. 1.
+/// A planned rest-to-rest maneuver of the CM-mounted arm: a CmPath and the quintic timing law of
+/// duration T. Plain data: copy it, store it, evaluate it anywhere.
 template <class Scalar>
-struct PlanState {
-  Scalar t = 0;
-  Vector3<Scalar> theta, theta_dot, theta_ddot;  ///< absolute (theta_0, theta_1, theta_2)
-  Vector2<Scalar> q, q_dot, q_ddot;              ///< relative (q_1, q_2)
-  Vector2<Scalar> tau;                           ///< joint torques, N m (Eq. 1)
-  Scalar u = 0, v = 0, w = 0, h = 0;
+struct Plan : CmPath<Scalar> {
+  Scalar T = Scalar(1);  ///< duration, s
+  /// The timing law (quintic rest-to-rest, Eq. 17a).
+  TimingLaw<Scalar> timing() const { return TimingLaw<Scalar>{TimingKind::Quintic, T}; }
 };
 
 namespace detail {
 
-// Eq. 30 solved in closed form: the cubic Hermite interpolant of (u, du/dw = -v) at both ends,
-// plus the free part (w - w_in)^2 (w - w_fin)^2 * sum_k e_k (w - w_mid)^k, which leaves all four
-// end conditions untouched. Returned as a polynomial in s = (w - w_in) / dw.
+// Eq. 30 solved in closed form, relative to the start: the cubic Hermite interpolant of g(0) = 0,
+// g(1) = dg_total and the end slopes dg/ds = gs_in, gs_fin, plus the free part
+// (w - w_in)^2 (w - w_fin)^2 * sum_k e_k (w - w_mid)^k, which leaves all four end conditions untouched.
+// Returned as a polynomial in s = (w - w_in) / dw. Callers pass dg_total from angle differences, so
+// that no large u_in, u_fin cancel.
 template <class Scalar>
-PlanPoly<Scalar> g_in_s(Scalar u_in, Scalar u_fin, Scalar v_in, Scalar v_fin, Scalar dw, const Scalar* e,
-                        int n_e) {
+PlanPoly<Scalar> g_in_s(Scalar dg_total, Scalar gs_in, Scalar gs_fin, Scalar dw, const Scalar* e, int n_e) {
   PlanPoly<Scalar> g;
   g.n = 4 + n_e;
-  const Scalar gi = -v_in * dw, gf = -v_fin * dw;  // dg/ds at the ends
-  g.c[0] = u_in;
+  const Scalar gi = gs_in, gf = gs_fin, du_total = dg_total;
+  g.c[0] = Scalar(0);
   g.c[1] = gi;
-  g.c[2] = Scalar(-3) * u_in - Scalar(2) * gi + Scalar(3) * u_fin - gf;
-  g.c[3] = Scalar(2) * u_in + gi - Scalar(2) * u_fin + gf;
+  g.c[2] = Scalar(3) * du_total - Scalar(2) * gi - gf;
+  g.c[3] = Scalar(-2) * du_total + gi + gf;
   // bump(s) = s^2 (s - 1)^2 = s^2 - 2 s^3 + s^4, times (s - 1/2)^k
   PlanPoly<Scalar> basis;
   basis.n = 5;
@@ -102,45 +114,53 @@ PlanPoly<Scalar> g_in_s(Scalar u_in, Scalar u_fin, Scalar v_in, Scalar v_fin, Sc
   return g;
 }
 
-}  // namespace detail
-
-/// Builds the plan for given free shape coefficients e[0..n_e) (e[0] = b_4). Checks every input
-/// and the feasibility |h(w)| < 1 on the whole path, decided exactly from the end points and the
-/// real roots of h' (Eqs. 31-33). On HOutOfRange the returned value still holds the plan (with
-/// its h_range) for diagnostics.
+// The change of u~ = u + alpha1 w along a CM path, from Eq. 25 written in differences:
+// alpha0 d theta_0 + alpha1 d theta_1 + alpha2 d theta_2 - alpha3 d sin(theta_1 - theta_2). Since
+// du~/dw = -(v - alpha1) = -2 alpha3 h (Eqs. 25b, 31), u~ carries h without the alpha1 offset.
 template <class Scalar>
-Result<Plan<Scalar>> plan_with_shape(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
-                                     const Vector3<Scalar>& theta_fin, Scalar T, const Scalar* e, int n_e) {
+Scalar cm_dutilde(const CmCoefficients<Scalar>& a, const Vector3<Scalar>& th_in, const Vector3<Scalar>& th_fin) {
+  using std::sin;
+  return a.alpha0 * (th_fin(0) - th_in(0)) + a.alpha1 * (th_fin(1) - th_in(1)) + a.alpha2 * (th_fin(2) - th_in(2)) -
+         a.alpha3 * (sin(th_fin(1) - th_fin(2)) - sin(th_in(1) - th_in(2)));
+}
+
+// Input checks shared by every CM planner entry point (parameters, angles, shape).
+template <class Scalar>
+Status cm_path_inputs(const Vector3<Scalar>& theta_in, const Vector3<Scalar>& theta_fin, const Scalar* e, int n_e) {
   using std::fabs;
   using std::isfinite;
-  using P = Plan<Scalar>;
-  const auto a = cm_coefficients(params);
-  if (!a) return {{}, a.status};
-  if (!isfinite(T) || !(T > Scalar(0)))
-    return make_error<P>(ErrorCode::DurationInvalid, "duration T must be finite and > 0 s");
-  if (!(T >= Scalar(kMinDuration) && T <= Scalar(kMaxDuration)))
-    return make_error<P>(ErrorCode::DurationInvalid, "duration T must be in [1e-6, 1e9] s");
-  if (!detail::all_finite(theta_in)) return make_error<P>(ErrorCode::AngleNotFinite, "theta_in must be finite");
-  if (!detail::all_finite(theta_fin)) return make_error<P>(ErrorCode::AngleNotFinite, "theta_fin must be finite");
-  if (!detail::angles_in_range(theta_in))
-    return make_error<P>(ErrorCode::AngleOutOfRange, "theta_in must be within +-1e4 rad");
-  if (!detail::angles_in_range(theta_fin))
-    return make_error<P>(ErrorCode::AngleOutOfRange, "theta_fin must be within +-1e4 rad");
+  if (!all_finite(theta_in)) return Status::error(ErrorCode::AngleNotFinite, "theta_in must be finite");
+  if (!all_finite(theta_fin)) return Status::error(ErrorCode::AngleNotFinite, "theta_fin must be finite");
+  if (!angles_in_range(theta_in)) return Status::error(ErrorCode::AngleOutOfRange, "theta_in must be within +-1e4 rad");
+  if (!angles_in_range(theta_fin))
+    return Status::error(ErrorCode::AngleOutOfRange, "theta_fin must be within +-1e4 rad");
   if (n_e < 1 || n_e > kMaxShape)
-    return make_error<P>(ErrorCode::ShapeNotFinite, "the number of free shape coefficients must be 1..8");
+    return Status::error(ErrorCode::DegreeInvalid, "the degree of u(w) must be between 4 and 11 (1..8 free coefficients)");
   for (int i = 0; i < n_e; ++i)
-    if (!isfinite(e[i])) return make_error<P>(ErrorCode::ShapeNotFinite, "b4 (free shape coefficient) must be finite");
+    if (!isfinite(e[i])) return Status::error(ErrorCode::ShapeNotFinite, "b4 (free shape coefficient) must be finite", i);
   if (!(fabs(theta_fin(1) - theta_in(1)) >= Scalar(kMinJointTravel)))
-    return make_error<P>(ErrorCode::JointDoesNotMove,
+    return Status::error(ErrorCode::JointDoesNotMove,
                          "theta1_fin - theta1_in is below 1e-9 rad: w = theta1 must move for the polynomial planner "
                          "(Eq. 17a)");
+  return Status::success();
+}
+
+// The path for given coefficients, with every check except feasibility (its exact h range is filled in).
+template <class Scalar>
+Result<CmPath<Scalar>> cm_path_unchecked(const CmCoefficients<Scalar>& alpha, const SystemParams<Scalar>& params,
+                                         const Vector3<Scalar>& theta_in, const Vector3<Scalar>& theta_fin,
+                                         const Scalar* e, int n_e) {
+  using std::cos;
+  using std::fabs;
+  using P = CmPath<Scalar>;
+  const Status si = cm_path_inputs(theta_in, theta_fin, e, n_e);
+  if (!si) return forward_error<P>(si);
   P pl;
   pl.params = params;
-  pl.alpha = a.value;
+  pl.alpha = alpha;
   pl.k = inertia_constants(params);
   pl.theta_in = theta_in;
   pl.theta_fin = theta_fin;
-  pl.T = T;
   pl.n_shape = n_e;
   for (int i = 0; i < n_e; ++i) pl.shape[i] = e[i];
 
@@ -162,25 +182,160 @@ Result<Plan<Scalar>> plan_with_shape(const SystemParams<Scalar>& params, const V
     return make_error<P>(ErrorCode::DifferentBranches,
                          "start and goal have theta2 - theta1 on different branches (sign of sin(theta2 - theta1) or "
                          "number of turns differ): the arm would have to pass through |h| = 1");
+  pl.phi_in = theta_in(2) - theta_in(1) - Scalar(2) * pi<Scalar>() * Scalar(pl.branch.turns);
 
   const Scalar dw = pl.w_fin - pl.w_in;
-  pl.g_s = detail::g_in_s(pl.u_in, pl.u_fin, pl.v_in, pl.v_fin, dw, e, n_e);  // Eqs. 28, 30
-  // Eq. 31: h = (v - alpha_1) / (2 alpha_3), v = -du/dw = -(dg/ds) / dw (Eq. 29).
+  const Scalar k2 = Scalar(-2) * pl.alpha.alpha3 * dw;  // dg/ds = k2 h
+  pl.g_s = g_in_s(cm_dutilde(pl.alpha, theta_in, theta_fin), k2 * cos(theta_in(1) - theta_in(2)),
+                  k2 * cos(theta_fin(1) - theta_fin(2)), dw, e, n_e);  // Eqs. 28, 30 in u~ = u + alpha1 w
+  // Eq. 31: h = (v - alpha_1) / (2 alpha_3) = -(du~/ds) / (2 alpha_3 dw) (Eq. 29).
   pl.h_s = pl.g_s.derivative();
-  const Scalar hs = Scalar(-1) / (dw * Scalar(2) * pl.alpha.alpha3);
-  for (int i = 0; i < pl.h_s.n; ++i) pl.h_s.c[i] *= hs;
-  pl.h_s.c[0] -= pl.alpha.alpha1 / (Scalar(2) * pl.alpha.alpha3);
-  // Eq. 28 coefficients in powers of w: g(w) = g_s((w - w_in) / dw).
+  for (int i = 0; i < pl.h_s.n; ++i) pl.h_s.c[i] /= k2;
+  // Eq. 28 coefficients in powers of w: u(w) = u_in + g_s((w - w_in) / dw) - alpha1 (w - w_in).
   pl.b = pl.g_s.compose_affine(-pl.w_in / dw, Scalar(1) / dw);
+  pl.b.c[0] += pl.u_in + pl.alpha.alpha1 * pl.w_in;
+  pl.b.c[1] -= pl.alpha.alpha1;
   // Eqs. 32-33, exactly: range of h over s in [0, 1].
   Range<Scalar> r = range_on(pl.h_s, Scalar(0), Scalar(1));
   r.arg_min = pl.w_in + dw * r.arg_min;
   r.arg_max = pl.w_in + dw * r.arg_max;
   pl.h_range = r;
-  if (!(r.max < Scalar(kHLimit)) || !(r.min > -Scalar(kHLimit)))
-    return Result<P>{pl, Status::error(ErrorCode::HOutOfRange,
-                                       "|h(w)| reaches 1 on the path (Eq. 27 violated, or within 1e-10 of it): the goal attitude is not "
-                                       "reachable with this b4; see reachable_attitudes() and b4_interval()")};
+  pl.valid = (r.max < Scalar(kHLimit)) && (r.min > -Scalar(kHLimit));  // evaluable only where Eq. 27 holds
+  return make_result(pl);
+}
+
+}  // namespace detail
+
+/// The CM path of these coefficients without the feasibility check, for diagnostics (its exact h_range
+/// says where Eq. 27 fails) and analysis; `valid` (evaluable) only when |h| < 1 on the whole path.
+/// Fails only on bad inputs (parameters, angles, shape, end points, branches).
+template <class Scalar>
+Result<CmPath<Scalar>> cm_path_unchecked(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                         const Vector3<Scalar>& theta_fin, const Scalar* e, int n_e) {
+  const auto a = cm_coefficients(params);
+  if (!a) return forward_error<CmPath<Scalar>>(a.status);
+  return detail::cm_path_unchecked(a.value, params, theta_in, theta_fin, e, n_e);
+}
+
+/// The point of a CM path at s (clamped to [0, 1]): Eq. 26 along u(w), with derivatives in s.
+template <class Scalar>
+PathPoint<Scalar> evaluate_path(const CmPath<Scalar>& pl, Scalar s) {
+  using std::acos;
+  using std::sin;
+  using std::sqrt;
+  const CmCoefficients<Scalar>& a = pl.alpha;
+  if (s < Scalar(0)) s = Scalar(0);
+  if (s > Scalar(1)) s = Scalar(1);
+  const Scalar dw = pl.w_fin - pl.w_in;
+  Scalar G[3], Hh[3];
+  pl.g_s.eval_derivatives(s, G);  // Eq. 28 and its s-derivatives
+  pl.h_s.eval_derivatives(s, Hh);
+  Scalar h = Hh[0];
+  if (h > Scalar(1)) h = Scalar(1);
+  if (h < Scalar(-1)) h = Scalar(-1);
+  const Scalar h_s = Hh[1], h_ss = Hh[2];
+  // Eq. 26 with phi = theta_2 - theta_1 - 2 pi turns = sign * arccos(h).
+  const Scalar sg = Scalar(pl.branch.sign);
+  const Scalar phi = sg * acos(h);
+  const Scalar sphi = sg * sqrt((Scalar(1) - h) * (Scalar(1) + h));
+  const Scalar cphi = h;
+  const Scalar sphi_in = sin(pl.phi_in);
+  // cos(phi) = h  =>  -sin(phi) phi_s = h_s,  -sin(phi) phi_ss - cos(phi) phi_s^2 = h_ss.
+  const Scalar phi_s = -h_s / sphi;
+  const Scalar phi_ss = -(h_ss + cphi * phi_s * phi_s) / sphi;
+  PathPoint<Scalar> p;
+  p.s = s;
+  const Scalar du = G[0] - a.alpha1 * dw * s, du_s = G[1] - a.alpha1 * dw;  // u - u_in and du/ds
+  p.u = pl.u_in + du;
+  p.v = a.alpha1 + Scalar(2) * a.alpha3 * h;  // Eq. 17c: v = -du/dw (Eq. 31 inverted)
+  p.w = pl.w_in + dw * s;
+  p.h = h;
+  const Scalar dth2 = dw * s + (phi - pl.phi_in);  // theta_2 - theta_2,in (Eq. 26c)
+  const Scalar th2_s = dw + phi_s, th2_ss = phi_ss;
+  // Eq. 26a relative to the start: alpha_0 d theta_0 = d u - alpha_2 d theta_2 - alpha_3 d sin(phi).
+  const Scalar th0 = pl.theta_in(0) + (du - a.alpha2 * dth2 - a.alpha3 * (sphi - sphi_in)) / a.alpha0;
+  const Scalar th0_s = (du_s - a.alpha2 * th2_s - a.alpha3 * cphi * phi_s) / a.alpha0;
+  const Scalar th0_ss = (G[2] - a.alpha2 * th2_ss - a.alpha3 * (cphi * phi_ss - sphi * phi_s * phi_s)) / a.alpha0;
+  p.theta << th0, p.w, pl.theta_in(2) + dth2;  // Eq. 26b: theta_1 = w
+  p.theta_s << th0_s, dw, th2_s;
+  p.theta_ss << th0_ss, Scalar(0), th2_ss;
+  return p;
+}
+
+namespace detail {
+
+template <class Scalar>
+Vector3<Scalar> theta_of(const PathPoint<Scalar>& p) {
+  return p.theta;
+}
+template <class Scalar>
+Vector3<Scalar> theta_of(const Result<PathPoint<Scalar>>& p) {
+  return p ? p.value.theta : Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+}
+
+// Every plan ends where it was asked to: the path at s = 0 and s = 1 against theta_in and theta_fin.
+template <class PathT>
+Status check_endpoints(const PathT& path) {
+  using Scalar = typename std::decay<decltype(path.theta_in(0))>::type;
+  const Scalar e0 = (theta_of(evaluate_path(path, Scalar(0))) - path.theta_in).cwiseAbs().maxCoeff();
+  const Scalar e1 = (theta_of(evaluate_path(path, Scalar(1))) - path.theta_fin).cwiseAbs().maxCoeff();
+  // float keeps about 1e-4 rad on these paths; the stated tolerance is for double.
+  const Scalar tol = sizeof(Scalar) >= sizeof(double) ? Scalar(kGoalTolerance) : Scalar(1e-3);
+  if (!(e0 <= tol) || !(e1 <= tol))
+    return Status::error(ErrorCode::GoalMissed,
+                         "the planned path misses its start or goal by more than 1e-9 rad (ill-conditioned parameters: "
+                         "the transform loses the precision the goal needs)");
+  return Status::success();
+}
+
+}  // namespace detail
+
+/// The CM path for given free shape coefficients e[0..n_e) (e[0] = b_4), with feasibility
+/// |h(w)| < 1 on the whole path decided exactly from the end points and the real roots of h'
+/// (Eqs. 31-33), and the end points checked against theta_in and theta_fin.
+template <class Scalar>
+Result<CmPath<Scalar>> make_cm_path(const CmCoefficients<Scalar>& alpha, const SystemParams<Scalar>& params,
+                                    const Vector3<Scalar>& theta_in, const Vector3<Scalar>& theta_fin,
+                                    const Scalar* e, int n_e) {
+  auto r = detail::cm_path_unchecked(alpha, params, theta_in, theta_fin, e, n_e);
+  if (!r) return r;
+  const Range<Scalar>& hr = r.value.h_range;
+  if (!(hr.max < Scalar(kHLimit)) || !(hr.min > -Scalar(kHLimit)))
+    return make_error<CmPath<Scalar>>(ErrorCode::HOutOfRange,
+                                      "|h(w)| reaches 1 on the path (Eq. 27 violated, or within 1e-10 of it): the goal "
+                                      "attitude is not reachable with this b4; see reachable_attitudes() and "
+                                      "b4_interval()");
+  const Status se = detail::check_endpoints(r.value);
+  if (!se) return forward_error<CmPath<Scalar>>(se);
+  return r;
+}
+
+namespace detail {
+template <class Scalar>
+Status check_duration(Scalar T) {
+  using std::isfinite;
+  if (!isfinite(T) || !(T > Scalar(0))) return Status::error(ErrorCode::DurationInvalid, "duration T must be finite and > 0 s");
+  if (!(T >= Scalar(kMinDuration) && T <= Scalar(kMaxDuration)))
+    return Status::error(ErrorCode::DurationInvalid, "duration T must be in [1e-6, 1e9] s");
+  return Status::success();
+}
+}  // namespace detail
+
+/// A plan: the path for the given free shape coefficients e[0..n_e) (e[0] = b_4, see make_cm_path)
+/// with the quintic timing law of duration T (Eqs. 17, 28-31).
+template <class Scalar>
+Result<Plan<Scalar>> plan_with_shape(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                     const Vector3<Scalar>& theta_fin, Scalar T, const Scalar* e, int n_e) {
+  using P = Plan<Scalar>;
+  const auto a = cm_coefficients(params);
+  if (!a) return forward_error<P>(a.status);
+  const Status sd = detail::check_duration(T);
+  if (!sd) return forward_error<P>(sd);
+  const auto path = make_cm_path(a.value, params, theta_in, theta_fin, e, n_e);
+  if (!path) return forward_error<P>(path.status);
+  P pl;
+  static_cast<CmPath<Scalar>&>(pl) = path.value;
+  pl.T = T;
   return make_result(pl);
 }
 
@@ -192,60 +347,14 @@ Result<Plan<Scalar>> plan(const SystemParams<Scalar>& params, const Vector3<Scal
 }
 
 /// State at time t (clamped to [0, T]: before and after the maneuver the system is at rest).
-/// Everything is analytic: chain rule through the timing law, u = g(w) and the inverse (Eq. 26).
+/// Everything is analytic: the path's s-derivatives (Eq. 26 along u = g(w)) through the timing law.
 template <class Scalar>
 Result<PlanState<Scalar>> evaluate(const Plan<Scalar>& pl, Scalar t) {
-  using std::acos;
   using std::isfinite;
-  using std::sqrt;
+  if (!pl.valid) return make_error<PlanState<Scalar>>(ErrorCode::PlanInvalid, "the plan was not made by a planner");
   if (!isfinite(t)) return make_error<PlanState<Scalar>>(ErrorCode::TimeNotFinite, "time t must be finite");
-  const CmCoefficients<Scalar>& a = pl.alpha;
-  Scalar tc = t < Scalar(0) ? Scalar(0) : (t > pl.T ? pl.T : t);
-  Scalar sd[4];
-  QuinticTiming<Scalar>::eval(tc / pl.T, sd);  // Eq. 17a: w = f(t)
-  const Scalar dw = pl.w_fin - pl.w_in;
-  const Scalar s = sd[0];
-  const Scalar w = pl.w_in + dw * s;
-  const Scalar w_t = dw * sd[1] / pl.T;
-  const Scalar w_tt = dw * sd[2] / (pl.T * pl.T);
-  Scalar G[3], Hh[3];
-  pl.g_s.eval_derivatives(s, G);  // Eq. 28 and its w-derivatives
-  pl.h_s.eval_derivatives(s, Hh);
-  const Scalar g_w = G[1] / dw, g_ww = G[2] / (dw * dw);
-  Scalar h = Hh[0];
-  const Scalar h_w = Hh[1] / dw, h_ww = Hh[2] / (dw * dw);
-  if (h > Scalar(1)) h = Scalar(1);
-  if (h < Scalar(-1)) h = Scalar(-1);
-  const Scalar h_t = h_w * w_t;
-  const Scalar h_tt = h_ww * w_t * w_t + h_w * w_tt;
-  // Eq. 26 with phi = theta_2 - theta_1 - 2 pi turns = sign * arccos(h).
-  const Scalar sg = Scalar(pl.branch.sign);
-  const Scalar phi = sg * acos(h);
-  const Scalar sphi = sg * sqrt((Scalar(1) - h) * (Scalar(1) + h));
-  const Scalar cphi = h;
-  // cos(phi) = h  =>  -sin(phi) phi_t = h_t,  -sin(phi) phi_tt - cos(phi) phi_t^2 = h_tt.
-  const Scalar phi_t = -h_t / sphi;
-  const Scalar phi_tt = -(h_tt + cphi * phi_t * phi_t) / sphi;
-  PlanState<Scalar> st;
-  st.t = t;
-  st.u = G[0];
-  st.v = -g_w;  // Eq. 17c
-  st.w = w;
-  st.h = h;
-  const Scalar th2 = w + phi + Scalar(2) * pi<Scalar>() * Scalar(pl.branch.turns);  // Eq. 26c
-  const Scalar th2_t = w_t + phi_t, th2_tt = w_tt + phi_tt;
-  const Scalar u_t = g_w * w_t, u_tt = g_ww * w_t * w_t + g_w * w_tt;
-  const Scalar th0 = (st.u - a.alpha2 * th2 - a.alpha3 * sphi) / a.alpha0;  // Eq. 26a
-  const Scalar th0_t = (u_t - a.alpha2 * th2_t - a.alpha3 * cphi * phi_t) / a.alpha0;
-  const Scalar th0_tt = (u_tt - a.alpha2 * th2_tt - a.alpha3 * (cphi * phi_tt - sphi * phi_t * phi_t)) / a.alpha0;
-  st.theta << th0, w, th2;  // Eq. 26b: theta_1 = w
-  st.theta_dot << th0_t, w_t, th2_t;
-  st.theta_ddot << th0_tt, w_tt, th2_tt;
-  st.q << w - th0, th2 - w;
-  st.q_dot << w_t - th0_t, phi_t;
-  st.q_ddot << w_tt - th0_tt, phi_tt;
-  st.tau = joint_torques(pl.k, st.q, st.q_dot, st.q_ddot);  // Eq. 1
-  return make_result(st);
+  const TimingPoint<Scalar> tp = pl.timing().at(t);  // Eq. 17a: w = f(t)
+  return make_result(state_from(pl.k, evaluate_path(pl, tp.s), tp, t));
 }
 
 /// Peak magnitudes over the maneuver, from n uniform samples of the analytic state.

@@ -174,23 +174,4 @@ Range<Scalar> range_on(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b) {
   return r;
 }
 
-/// Quintic rest-to-rest timing law s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 on tau in [0, 1]:
-/// s(0) = 0, s(1) = 1, zero first and second derivatives at both ends.
-template <class Scalar>
-struct QuinticTiming {
-  /// s, ds/dtau, d2s/dtau2, d3s/dtau3 at tau (clamped to [0, 1]).
-  static void eval(Scalar tau, Scalar (&out)[4]) {
-    if (tau < Scalar(0)) tau = Scalar(0);
-    if (tau > Scalar(1)) tau = Scalar(1);
-    const Scalar t2 = tau * tau, t3 = t2 * tau;
-    out[0] = t3 * (Scalar(10) + tau * (Scalar(-15) + Scalar(6) * tau));
-    out[1] = t2 * (Scalar(30) + tau * (Scalar(-60) + Scalar(30) * tau));
-    out[2] = tau * (Scalar(60) + tau * (Scalar(-180) + Scalar(120) * tau));
-    out[3] = Scalar(60) + tau * (Scalar(-360) + Scalar(360) * tau);
-  }
-  /// Peak of ds/dtau (at tau = 1/2) and of |d2s/dtau2| (at tau = 1/2 -+ sqrt(3)/6).
-  static constexpr double peak_rate() { return 1.875; }
-  static constexpr double peak_acceleration() { return 5.773502691896258; }  // 10 / sqrt(3)
-};
-
 }  // namespace ffplan

@@ -22,6 +22,7 @@ enum class Active : int {
   HLower,  ///< h(w) = -1 at w (arm folded: theta_2 - theta_1 = pi)
   B4Min,   ///< the lower bound on b_4
   B4Max,   ///< the upper bound on b_4
+  AngleLimit,  ///< the supported angle range |theta_0_fin| <= kMaxAngle (1e4 rad)
 };
 
 constexpr const char* to_string(Active a) {
@@ -31,6 +32,7 @@ constexpr const char* to_string(Active a) {
     case Active::HLower: return "h=-1";
     case Active::B4Min: return "b4_min";
     case Active::B4Max: return "b4_max";
+    case Active::AngleLimit: return "angle_limit";
   }
   return "unknown";
 }
@@ -41,14 +43,18 @@ struct ActiveConstraint {
   Scalar w = 0;  ///< where on the path (w = theta_1, rad) an h constraint is active
 };
 
-/// h(s) = h0 + hx * theta_0_fin + hb * b_4 for fixed theta_in, theta_1_fin, theta_2_fin.
+/// h(s) = h0 + hx * (theta_0_fin - x_ref) + hb * b_4 for fixed theta_in, theta_1_fin, theta_2_fin.
+/// The reference x_ref = theta_0_in keeps h0 and hx (x - x_ref) of the size of h itself, whatever the
+/// size of theta_0 and of alpha_0 / alpha_3.
 template <class Scalar>
 struct AffineH {
   PlanPoly<Scalar> h0, hx, hb;
+  Scalar x_ref = 0;  ///< theta_0_in, rad
   Scalar w_in = 0, w_fin = 0;
   CmCoefficients<Scalar> alpha{};
   Scalar u_in = 0;
   Scalar u_fin0 = 0;  ///< u_fin with theta_0_fin = 0 (u_fin = alpha0 theta_0_fin + u_fin0, Eq. 25a)
+  Scalar du_ref = 0;  ///< u_fin - u_in with theta_0_fin = x_ref, from angle differences (Eq. 25a)
 };
 
 /// An interval (lo, hi) of feasible values; `empty` when there is none. The feasible set is open:
@@ -111,6 +117,12 @@ PlanPoly<Scalar> poly_axpy(Scalar alpha, const PlanPoly<Scalar>& x, const PlanPo
   return r;
 }
 
+/// h(s) for theta_0_fin = x and b_4 = 0.
+template <class Scalar>
+PlanPoly<Scalar> h_at(const AffineH<Scalar>& A, Scalar x) {
+  return poly_axpy(x - A.x_ref, A.hx, A.h0);
+}
+
 /// The b_4 interval for one theta_0_fin = x, with its limiting constraints. `L > U` means empty.
 template <class Scalar>
 struct BSlice {
@@ -124,7 +136,7 @@ BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar
   using std::fabs;
   const Scalar inf = std::numeric_limits<Scalar>::infinity();
   BSlice<Scalar> r{-inf, inf, {}, {}, true};
-  const PlanPoly<Scalar> N = poly_axpy(x, A.hx, A.h0);
+  const PlanPoly<Scalar> N = h_at(A, x);
   const PlanPoly<Scalar>& C = A.hb;
   const Scalar dw = A.w_fin - A.w_in;
   auto w_of = [&](Scalar s) { return A.w_in + dw * s; };
@@ -237,17 +249,25 @@ Status check_bounds(const B4Bounds<Scalar>& b) {
 template <class Scalar>
 Result<AffineH<Scalar>> affine_h(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                  Scalar theta1_fin, Scalar theta2_fin) {
-  // The planner's own checks (parameters, angles, branches, end points), with theta_0_fin = 0, b_4 = 0.
+  // The planner's own checks (parameters, angles, branches, end points) on the path with
+  // theta_0_fin = theta_0_in and b_4 = 0 (no duration: reachability is a property of paths).
   const Scalar zero = Scalar(0);
-  const auto base = plan_with_shape(params, theta_in, Vector3<Scalar>(zero, theta1_fin, theta2_fin), Scalar(1), &zero, 1);
-  if (!base && base.code() != ErrorCode::HOutOfRange) return {{}, base.status};
-  const Plan<Scalar>& p = base.value;
+  const auto a = cm_coefficients(params);
+  if (!a) return forward_error<AffineH<Scalar>>(a.status);
+  if (!std::isfinite(theta_in(0)))
+    return make_error<AffineH<Scalar>>(ErrorCode::AngleNotFinite, "theta_in must be finite");
+  const Vector3<Scalar> ref_goal(theta_in(0), theta1_fin, theta2_fin);
+  const auto base = detail::cm_path_unchecked(a.value, params, theta_in, ref_goal, &zero, 1);
+  if (!base) return forward_error<AffineH<Scalar>>(base.status);
+  const CmPath<Scalar>& p = base.value;
   AffineH<Scalar> A;
   A.alpha = p.alpha;
+  A.x_ref = theta_in(0);
   A.w_in = p.w_in;
   A.w_fin = p.w_fin;
   A.u_in = p.u_in;
-  A.u_fin0 = p.u_fin;
+  A.u_fin0 = cm_forward(p.alpha, Vector3<Scalar>(zero, theta1_fin, theta2_fin))(0);
+  A.du_ref = detail::cm_dutilde(p.alpha, theta_in, ref_goal) - p.alpha.alpha1 * (p.w_fin - p.w_in);
   A.h0 = p.h_s;
   const Scalar dw = p.w_fin - p.w_in, k = Scalar(-1) / (dw * Scalar(2) * p.alpha.alpha3);
   // d g / d u_fin = 3 s^2 - 2 s^3 (Eq. 30 via the Hermite form), d u_fin / d theta_0_fin = alpha_0 (Eq. 25a).
@@ -303,16 +323,21 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
   const Scalar dw = A.w_fin - A.w_in;
   Reachability<Scalar> R;
   // The single-segment physical bound: u_fin - u_in = -int v dw with v in (alpha1 - 2 alpha3, alpha1 + 2 alpha3).
-  const Scalar xc = (A.u_in - a.alpha1 * dw - A.u_fin0) / a.alpha0;
+  const Scalar xc = A.x_ref + (-a.alpha1 * dw - A.du_ref) / a.alpha0;
   const Scalar half = Scalar(2) * a.alpha3 * fabs(dw) / a.alpha0;
   R.bound_lo = xc - half;
   R.bound_hi = xc + half;
   // At s = 1/2 the b_4 term vanishes: |h0 + hx x| < 1 there is a condition on x alone.
   const Scalar hx_mid = A.hx(Scalar(0.5)), h0_mid = A.h0(Scalar(0.5));
-  Scalar m1 = (-Scalar(kHLimit) - h0_mid) / hx_mid, m2 = (Scalar(kHLimit) - h0_mid) / hx_mid;
+  Scalar m1 = A.x_ref + (-Scalar(kHLimit) - h0_mid) / hx_mid, m2 = A.x_ref + (Scalar(kHLimit) - h0_mid) / hx_mid;
   if (m1 > m2) { const Scalar t = m1; m1 = m2; m2 = t; }
   Scalar xa = R.bound_lo > m1 ? R.bound_lo : m1;
   Scalar xb = R.bound_hi < m2 ? R.bound_hi : m2;
+  // Attitudes beyond the supported angle range are not reachable: no plan could be made for them.
+  const Scalar amax = Scalar(kMaxAngle);
+  const bool clip_lo = xa < -amax, clip_hi = xb > amax;
+  if (clip_lo) xa = -amax;
+  if (clip_hi) xb = amax;
   if (!(xa < xb)) return make_result(R);
   auto width = [&](Scalar x) { return detail::slice_width(A, x, bounds); };
   const Scalar xs = detail::golden_max(width, xa, xb);
@@ -325,7 +350,7 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
   for (int e = 0; e < 2; ++e) {
     ReachEnd<Scalar>& end = e == 0 ? R.at_lo : R.at_hi;
     end.theta0 = e == 0 ? R.lo : R.hi;
-    const Scalar n_mid = detail::poly_axpy(end.theta0, A.hx, A.h0)(Scalar(0.5));
+    const Scalar n_mid = detail::h_at(A, end.theta0)(Scalar(0.5));
     const Scalar tol = Scalar(1e-7);
     if (fabs(n_mid) > Scalar(1) - tol) {
       // Limited by h(w_mid) = +-1, which b_4 cannot change (its term vanishes at s = 1/2). The b_4
@@ -341,6 +366,9 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
       end.upper = b.aU;
     }
   }
+  const Scalar atol = Scalar(1e-9) * amax;
+  if (clip_lo && R.lo <= -amax + atol) R.at_lo.lower = R.at_lo.upper = ActiveConstraint<Scalar>{Active::AngleLimit, Scalar(0)};
+  if (clip_hi && R.hi >= amax - atol) R.at_hi.lower = R.at_hi.upper = ActiveConstraint<Scalar>{Active::AngleLimit, Scalar(0)};
   return make_result(R);
 }
 
@@ -366,7 +394,7 @@ Result<MarginChoice<Scalar>> max_margin_b4(const SystemParams<Scalar>& params, c
                                             "no b4 keeps |h(w)| < 1 on the whole path for this goal (Eq. 27): the goal "
                                             "attitude is outside the reachable interval");
   const auto A = affine_h(params, theta_in, theta_fin(1), theta_fin(2)).value;
-  const PlanPoly<Scalar> N = detail::poly_axpy(theta_fin(0), A.hx, A.h0);
+  const PlanPoly<Scalar> N = detail::h_at(A, theta_fin(0));
   MarginChoice<Scalar> mc;
   mc.b4 = detail::least_peak_b4(N, A.hb, bi.value.lo, bi.value.hi);
   const Range<Scalar> r = range_on(detail::poly_axpy(mc.b4, A.hb, N), Scalar(0), Scalar(1));
@@ -394,7 +422,7 @@ template <class Scalar>
 Result<AffineHN<Scalar>> affine_h_n(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                     Scalar theta1_fin, Scalar theta2_fin, int n_shape) {
   if (n_shape < 1 || n_shape > kMaxShape)
-    return make_error<AffineHN<Scalar>>(ErrorCode::ShapeNotFinite, "the degree of u(w) must be between 4 and 11");
+    return make_error<AffineHN<Scalar>>(ErrorCode::DegreeInvalid, "the degree of u(w) must be between 4 and 11");
   const auto A = affine_h(params, theta_in, theta1_fin, theta2_fin);
   if (!A) return {{}, A.status};
   AffineHN<Scalar> H;
@@ -405,7 +433,7 @@ Result<AffineHN<Scalar>> affine_h_n(const SystemParams<Scalar>& params, const Ve
     Scalar e[kMaxShape] = {};
     e[j] = Scalar(1);
     // The free part of Eq. 30's solution alone (all end values zero), differentiated as in Eq. 31.
-    PlanPoly<Scalar> g = detail::g_in_s(Scalar(0), Scalar(0), Scalar(0), Scalar(0), dw, e, j + 1);
+    PlanPoly<Scalar> g = detail::g_in_s(Scalar(0), Scalar(0), Scalar(0), dw, e, j + 1);
     PlanPoly<Scalar> d = g.derivative();
     for (int i = 0; i < d.n; ++i) d.c[i] *= k;
     H.hc[j] = d;
@@ -445,7 +473,7 @@ struct SipProblem {
   Scalar t_floor = Scalar(0.05);  ///< lower bound on t (see solve_sip)
 
   PlanPoly<Scalar> h_of(const Eigen::Matrix<Scalar, kLpDim, 1>& z) const {
-    PlanPoly<Scalar> h = poly_axpy(x_free ? z(0) : x_fixed, H->base.hx, H->base.h0);
+    PlanPoly<Scalar> h = h_at(H->base, x_free ? z(0) : x_fixed);
     for (int k = 0; k < H->n_shape; ++k) h = poly_axpy(z(1 + k) / scale[k], H->hc[k], h);
     return h;
   }
@@ -608,6 +636,8 @@ Result<Reachability<Scalar>> reachable_attitudes_degree(const SystemParams<Scala
                                                         Scalar theta2_fin, int degree,
                                                         const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::paper()) {
   using Vec = Eigen::Matrix<Scalar, detail::kLpDim, 1>;
+  if (degree < 4 || degree > 3 + kMaxShape)
+    return make_error<Reachability<Scalar>>(ErrorCode::DegreeInvalid, "the degree of u(w) must be between 4 and 11");
   if (degree == 4) return reachable_attitudes(params, theta_in, theta1_fin, theta2_fin, bounds);
   const Status sb = detail::check_bounds(bounds);
   if (!sb) return {{}, sb};
@@ -618,6 +648,10 @@ Result<Reachability<Scalar>> reachable_attitudes_degree(const SystemParams<Scala
   const auto q = reachable_attitudes(params, theta_in, theta1_fin, theta2_fin, bounds);
   if (!q) return q;
   Reachability<Scalar> R = q.value;
+  // The LP's box on theta_0_fin: the single-segment bound within the supported angle range.
+  const Scalar x_lo = R.bound_lo > -Scalar(kMaxAngle) ? R.bound_lo : -Scalar(kMaxAngle);
+  const Scalar x_hi = R.bound_hi < Scalar(kMaxAngle) ? R.bound_hi : Scalar(kMaxAngle);
+  if (!(x_lo < x_hi)) return make_result(R);
   Scalar scale[kMaxShape];
   detail::shape_scales(H, scale);
   Vec z0 = Vec::Zero();
@@ -635,7 +669,7 @@ Result<Reachability<Scalar>> reachable_attitudes_degree(const SystemParams<Scala
     if (!(zt(detail::kLpDim - 1) > Scalar(0))) return make_result(R);
     Vec obj = Vec::Zero();
     obj(detail::kLpDim - 1) = Scalar(-1);
-    const auto mm = detail::solve_sip(Pt, obj, zt, R.bound_lo, R.bound_hi, bounds);
+    const auto mm = detail::solve_sip(Pt, obj, zt, x_lo, x_hi, bounds);
     if (!mm.relaxed || !(mm.z(detail::kLpDim - 1) < Scalar(1))) return make_result(R);
     if (!mm.ok) return make_error<Reachability<Scalar>>(ErrorCode::SolverFailure, "the reachability LP did not converge (exchange method)");
     z0 = mm.z;
@@ -647,7 +681,7 @@ Result<Reachability<Scalar>> reachable_attitudes_degree(const SystemParams<Scala
     obj(0) = e == 0 ? Scalar(-1) : Scalar(1);
     detail::SipProblem<Scalar> P{&H, {}, true, Scalar(0), false};
     for (int k = 0; k < kMaxShape; ++k) P.scale[k] = scale[k];
-    const auto s = detail::solve_sip(P, obj, z0, R.bound_lo, R.bound_hi, bounds);
+    const auto s = detail::solve_sip(P, obj, z0, x_lo, x_hi, bounds);
     if (!s.ok)
       return make_error<Reachability<Scalar>>(ErrorCode::SolverFailure,
                                               "the reachability LP did not converge (exchange method)");
@@ -685,6 +719,8 @@ Result<ShapeChoice<Scalar>> max_margin_shape(const SystemParams<Scalar>& params,
                                              const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded()) {
   using std::fabs;
   using Vec = Eigen::Matrix<Scalar, detail::kLpDim, 1>;
+  if (degree < 4 || degree > 3 + kMaxShape)
+    return make_error<ShapeChoice<Scalar>>(ErrorCode::DegreeInvalid, "the degree of u(w) must be between 4 and 11");
   ShapeChoice<Scalar> sc;
   sc.n_shape = degree - 3;
   const auto quartic = max_margin_b4(params, theta_in, theta_fin, bounds);
@@ -699,7 +735,7 @@ Result<ShapeChoice<Scalar>> max_margin_shape(const SystemParams<Scalar>& params,
   Scalar scale[kMaxShape];
   detail::shape_scales(Hr.value, scale);
   auto exact_peak = [&](const Scalar* e) {
-    PlanPoly<Scalar> h = detail::poly_axpy(theta_fin(0), Hr.value.base.hx, Hr.value.base.h0);
+    PlanPoly<Scalar> h = detail::h_at(Hr.value.base, theta_fin(0));
     for (int k = 0; k < sc.n_shape; ++k) h = detail::poly_axpy(e[k], Hr.value.hc[k], h);
     const Range<Scalar> rr = range_on(h, Scalar(0), Scalar(1));
     return fabs(rr.min) > fabs(rr.max) ? fabs(rr.min) : fabs(rr.max);  // NaN if non-finite
@@ -710,10 +746,8 @@ Result<ShapeChoice<Scalar>> max_margin_shape(const SystemParams<Scalar>& params,
     best_peak = exact_peak(sc.e);
   }
   bool proven_infeasible = false, any_lp = false;
-  const Scalar h_end = fabs(Hr.value.base.h0(Scalar(0))) > fabs(detail::poly_axpy(theta_fin(0), Hr.value.base.hx,
-                                                                                     Hr.value.base.h0)(Scalar(1)))
-                           ? fabs(Hr.value.base.h0(Scalar(0)))
-                           : fabs(detail::poly_axpy(theta_fin(0), Hr.value.base.hx, Hr.value.base.h0)(Scalar(1)));
+  const PlanPoly<Scalar> h_goal = detail::h_at(Hr.value.base, theta_fin(0));
+  const Scalar h_end = fabs(h_goal(Scalar(0))) > fabs(h_goal(Scalar(1))) ? fabs(h_goal(Scalar(0))) : fabs(h_goal(Scalar(1)));
   for (int variant = 0; variant < 2; ++variant) {  // candidates 2 and 3
     detail::SipProblem<Scalar> P{&Hr.value, {}, false, theta_fin(0), true};
     for (int k = 0; k < kMaxShape; ++k) P.scale[k] = scale[k];
@@ -761,11 +795,10 @@ Result<Plan<Scalar>> plan_max_margin(const SystemParams<Scalar>& params, const V
                                      const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded()) {
   // Input checks first, so that the caller sees the same errors as plan().
   const Scalar zero[kMaxShape] = {};
-  const int n_shape = degree - 3;
-  const auto pre = plan_with_shape(params, theta_in, theta_fin, T, zero, n_shape < 1 ? 1 : n_shape);
+  if (degree < 4 || degree > 3 + kMaxShape)
+    return make_error<Plan<Scalar>>(ErrorCode::DegreeInvalid, "the degree of u(w) must be between 4 and 11");
+  const auto pre = plan_with_shape(params, theta_in, theta_fin, T, zero, degree - 3);
   if (!pre && pre.code() != ErrorCode::HOutOfRange) return pre;
-  if (n_shape < 1 || n_shape > kMaxShape)
-    return make_error<Plan<Scalar>>(ErrorCode::ShapeNotFinite, "the degree of u(w) must be between 4 and 11");
   const auto sc = max_margin_shape(params, theta_in, theta_fin, degree, bounds);
   if (!sc) return {{}, sc.status};
   return plan_with_shape(params, theta_in, theta_fin, T, sc.value.e, sc.value.n_shape);

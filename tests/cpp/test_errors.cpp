@@ -148,10 +148,10 @@ TEST_CASE("plan: non-finite b4 gives ShapeNotFinite", "[errors][planner]") {
   }
   const double e[2] = {1.0, kNaN};
   REQUIRE(ffplan::plan_with_shape(p, kThetaIn, kThetaFin, 10.0, e, 2).code() == ErrorCode::ShapeNotFinite);
-  REQUIRE(ffplan::plan_with_shape(p, kThetaIn, kThetaFin, 10.0, e, 0).code() == ErrorCode::ShapeNotFinite);
+  REQUIRE(ffplan::plan_with_shape(p, kThetaIn, kThetaFin, 10.0, e, 0).code() == ErrorCode::DegreeInvalid);
   const double many[ffplan::kMaxShape + 1] = {};
   REQUIRE(ffplan::plan_with_shape(p, kThetaIn, kThetaFin, 10.0, many, ffplan::kMaxShape + 1).code() ==
-          ErrorCode::ShapeNotFinite);
+          ErrorCode::DegreeInvalid);
 }
 
 TEST_CASE("plan: theta1_in == theta1_fin gives JointDoesNotMove", "[errors][planner]") {
@@ -188,11 +188,16 @@ TEST_CASE("plan: a goal far outside the reachable range gives HOutOfRange with d
     INFO("theta0_fin = " << th0_deg << " deg");
     REQUIRE(r.code() == ErrorCode::HOutOfRange);
     REQUIRE(contains(r.message(), "Eq. 27"));
-    // The diagnostic h range really leaves [-1, 1] (checked on a dense grid of the plan's own h).
+    REQUIRE(!r.value.valid);  // a failed Result carries no plan
+    // The diagnostic path's h range really leaves [-1, 1] (checked on a dense grid of the path's own h).
+    const double b4 = 1.0;
+    const auto d = ffplan::cm_path_unchecked(p, kThetaIn, goal, &b4, 1);
+    REQUIRE(d.ok());
+    REQUIRE(!d.value.valid);
     double worst = 0;
-    for (int i = 0; i <= 10000; ++i) worst = std::max(worst, std::abs(r.value.h_s(i / 10000.0)));
+    for (int i = 0; i <= 10000; ++i) worst = std::max(worst, std::abs(d.value.h_s(i / 10000.0)));
     REQUIRE(worst > 1.0);
-    REQUIRE(std::max(std::abs(r.value.h_range.min), std::abs(r.value.h_range.max)) >= worst - 1e-12);
+    REQUIRE(std::max(std::abs(d.value.h_range.min), std::abs(d.value.h_range.max)) >= worst - 1e-12);
   }
 }
 

@@ -544,9 +544,12 @@ TEST_CASE("general plan: a goal with the same (u, v, w) on another solution give
         }
       }
   REQUIRE(found);
-  const auto r = ffplan::plan_general(c.p, c.th_in, alt, kT, g.b4);
+  ffplan::GeneralDiagnostics<double> diag;
+  const double b4_alt = g.b4;
+  const auto r = ffplan::plan_general_with_shape(c.p, c.th_in, alt, kT, &b4_alt, 1, 0, &diag);
   REQUIRE(r.code() == ErrorCode::GoalOnOtherSheet);
-  REQUIRE(r.value.end_mismatch > 1e-2);
+  REQUIRE(!r.value.valid);  // a failed Result carries no plan; the diagnostics say how far off it ended
+  REQUIRE(diag.end_mismatch > 1e-2);
   // Sanity: the plan to the original goal exists and ends there.
   REQUIRE(pl.end_mismatch < 1e-10);
 }
@@ -575,7 +578,7 @@ TEST_CASE("general planner: every error path", "[general][errors]") {
   REQUIRE(code(p, kThetaIn, tf, kT, kNaN) == ErrorCode::ShapeNotFinite);
   REQUIRE(code(p, kThetaIn, tf, kT, 0, 5000) == ErrorCode::AngleOutOfRange);
   const double zero[1] = {0};
-  REQUIRE(ffplan::plan_general_with_shape(p, kThetaIn, tf, kT, zero, 0).code() == ErrorCode::ShapeNotFinite);
+  REQUIRE(ffplan::plan_general_with_shape(p, kThetaIn, tf, kT, zero, 0).code() == ErrorCode::DegreeInvalid);
   // Chart boundary: Z = 0 at the start (possible when rho_min = 0: Table 1 with r0 = 1.2 m).
   {
     const Params p12 = table1_r0(1.2);
@@ -625,11 +628,11 @@ TEST_CASE("general planner: every error path", "[general][errors]") {
   const ffplan::B4Bounds<double> inverted{1.0, -1.0};
   REQUIRE(ffplan::b4_interval_general(p, kThetaIn, tf, inverted).code() == ErrorCode::BoundsInvalid);
   REQUIRE(ffplan::b4_interval_general(p, kThetaIn, tf, ffplan::B4Bounds<double>::unbounded(), 1).code() ==
-          ErrorCode::BoundsInvalid);
+          ErrorCode::OptionInvalid);
   REQUIRE(ffplan::b4_interval_general(bad, kThetaIn, tf).code() == ErrorCode::MassNotPositive);
   REQUIRE(ffplan::reachable_attitudes_general(p, kThetaIn, 0.1, 0.2, inverted).code() == ErrorCode::BoundsInvalid);
   REQUIRE(ffplan::reachable_attitudes_general(p, kThetaIn, 0.1, 0.2, ffplan::B4Bounds<double>::paper(), 3).code() ==
-          ErrorCode::BoundsInvalid);
+          ErrorCode::OptionInvalid);
   REQUIRE(ffplan::reachable_attitudes_general(degen, kThetaIn, 0.1, 0.2).code() == ErrorCode::DegenerateCoupling);
   REQUIRE(ffplan::reachable_attitudes_general(p, kThetaIn, kNaN, 0.2).code() == ErrorCode::AngleNotFinite);
   // plan_numeric
@@ -638,7 +641,7 @@ TEST_CASE("general planner: every error path", "[general][errors]") {
   REQUIRE(ffplan::plan_numeric(p, kThetaIn, tf, -1.0).code() == ErrorCode::DurationInvalid);
   REQUIRE(ffplan::plan_numeric(p, Vec3(kNaN, 0, 0), tf, kT).code() == ErrorCode::AngleNotFinite);
   o.n_shape = 0;
-  REQUIRE(ffplan::plan_numeric(p, kThetaIn, tf, kT, o).code() == ErrorCode::ShapeNotFinite);
+  REQUIRE(ffplan::plan_numeric(p, kThetaIn, tf, kT, o).code() == ErrorCode::OptionInvalid);
   o = ffplan::NumericOptions<double>{};
   o.tolerance = 0;
   REQUIRE(ffplan::plan_numeric(p, kThetaIn, tf, kT, o).code() == ErrorCode::ToleranceInvalid);

@@ -226,6 +226,8 @@ TEST_CASE("feasibility (Eq. 27 on the path) agrees with a dense brute-force scan
   int n_ok = 0, n_bad = 0;
   for (double b4 = -400; b4 <= 400; b4 += 4.7) {
     const auto r = ffplan::plan(p, kThetaIn, kThetaFin, kT, b4);
+    const auto d = ffplan::cm_path_unchecked(p, kThetaIn, kThetaFin, &b4, 1);  // the exact h range, feasible or not
+    REQUIRE(d.ok());
     const auto b = eq30_lu(p, kThetaIn, kThetaFin, b4);
     const Scan sc = brute_force_h(p, b, kThetaIn(1), kThetaFin(1));
     const double worst = std::max(std::abs(sc.min), std::abs(sc.max));
@@ -233,10 +235,11 @@ TEST_CASE("feasibility (Eq. 27 on the path) agrees with a dense brute-force scan
                  << ffplan::to_string(r.code()));
     REQUIRE((r.ok() || r.code() == ffplan::ErrorCode::HOutOfRange));
     // The exact range brackets the grid (and is within grid resolution of it).
-    REQUIRE(r.value.h_range.min <= sc.min + 1e-12);
-    REQUIRE(r.value.h_range.max >= sc.max - 1e-12);
-    REQUIRE(std::abs(r.value.h_range.min - sc.min) < 1e-8);
-    REQUIRE(std::abs(r.value.h_range.max - sc.max) < 1e-8);
+    REQUIRE(d.value.h_range.min <= sc.min + 1e-12);
+    REQUIRE(d.value.h_range.max >= sc.max - 1e-12);
+    REQUIRE(std::abs(d.value.h_range.min - sc.min) < 1e-8);
+    REQUIRE(std::abs(d.value.h_range.max - sc.max) < 1e-8);
+    if (r) REQUIRE(r.value.h_range.min == d.value.h_range.min);
     if (std::abs(worst - 1) < 1e-6) continue;  // too close to call on a grid
     const bool feasible = worst < 1;
     REQUIRE(r.ok() == feasible);
@@ -258,12 +261,14 @@ TEST_CASE("feasibility over goal attitudes agrees with a dense brute-force scan 
       Vec3 goal = kThetaFin;
       goal(0) = t0 * kDeg;
       const auto r = ffplan::plan(p, kThetaIn, goal, kT, b4);
+      const auto d = ffplan::cm_path_unchecked(p, kThetaIn, goal, &b4, 1);
+      REQUIRE(d.ok());
       const Scan sc = brute_force_h(p, eq30_lu(p, kThetaIn, goal, b4), kThetaIn(1), goal(1));
       INFO("theta0_fin = " << t0 << " deg, b4 = " << b4 << ": brute force h in [" << sc.min << ", " << sc.max
                            << "], plan code " << ffplan::to_string(r.code()));
       REQUIRE((r.ok() || r.code() == ffplan::ErrorCode::HOutOfRange));
-      REQUIRE(std::abs(r.value.h_range.min - sc.min) < 1e-8);
-      REQUIRE(std::abs(r.value.h_range.max - sc.max) < 1e-8);
+      REQUIRE(std::abs(d.value.h_range.min - sc.min) < 1e-8);
+      REQUIRE(std::abs(d.value.h_range.max - sc.max) < 1e-8);
       if (std::abs(std::max(std::abs(sc.min), std::abs(sc.max)) - 1) < 1e-6) continue;
       const bool feasible = sc.max < 1 && sc.min > -1;
       REQUIRE(r.ok() == feasible);

@@ -143,7 +143,8 @@ TEST_CASE("the reported active constraints hold with equality at the ends", "[re
   const auto r = ffplan::reachable_attitudes(p, kIn, 60 * kDeg, 70 * kDeg);
   REQUIRE(r.ok());
   for (const auto* e : {&r.value.at_lo, &r.value.at_hi}) {
-    const auto pl = ffplan::plan(p, kIn, Vec3(e->theta0, 60 * kDeg, 70 * kDeg), kT, e->b4);
+    const auto pl = ffplan::cm_path_unchecked(p, kIn, Vec3(e->theta0, 60 * kDeg, 70 * kDeg), &e->b4, 1);
+    REQUIRE(pl.ok());
     for (const auto* a : {&e->lower, &e->upper}) {
       REQUIRE((a->kind == ffplan::Active::HUpper || a->kind == ffplan::Active::HLower));
       const double s = (a->w - pl.value.w_in) / (pl.value.w_fin - pl.value.w_in);
@@ -218,8 +219,8 @@ TEST_CASE("reachability errors", "[reach][errors]") {
   CHECK(ffplan::b4_interval(p, kIn, Vec3(std::nan(""), 1, 1.1)).code() == ffplan::ErrorCode::AngleNotFinite);
   CHECK(ffplan::reachable_attitudes(p, kIn, 40 * kDeg, 70 * kDeg).code() == ffplan::ErrorCode::JointDoesNotMove);
   CHECK(ffplan::reachable_attitudes(p, kIn, 60 * kDeg, 50 * kDeg).code() == ffplan::ErrorCode::DifferentBranches);
-  CHECK(ffplan::reachable_attitudes_degree(p, kIn, 60 * kDeg, 70 * kDeg, 12).code() == ffplan::ErrorCode::ShapeNotFinite);
-  CHECK(ffplan::plan_max_margin(p, kIn, goal(-45), kT, 3).code() == ffplan::ErrorCode::ShapeNotFinite);
+  CHECK(ffplan::reachable_attitudes_degree(p, kIn, 60 * kDeg, 70 * kDeg, 12).code() == ffplan::ErrorCode::DegreeInvalid);
+  CHECK(ffplan::plan_max_margin(p, kIn, goal(-45), kT, 3).code() == ffplan::ErrorCode::DegreeInvalid);
   CHECK(ffplan::plan_max_margin(p, kIn, goal(-45), -1.0).code() == ffplan::ErrorCode::DurationInvalid);
   // A goal far outside: the exact answer says so, and no plan is returned.
   CHECK(ffplan::plan_max_margin(p, kIn, goal(90), kT).code() == ffplan::ErrorCode::Unreachable);
