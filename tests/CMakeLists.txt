@@ -44,6 +44,8 @@ if(TARGET ffplan::verify)
   ffplan_add_test(test_reachability VERIFY SOURCES cpp/test_reachability.cpp)
   ffplan_add_test(test_simulate VERIFY SOURCES cpp/test_simulate.cpp)
   ffplan_add_test(test_general_planner VERIFY SOURCES cpp/test_general_planner.cpp)
+  ffplan_add_test(test_adversarial VERIFY SOURCES cpp/test_adversarial.cpp)
+  ffplan_add_test(test_front_door VERIFY SOURCES cpp/test_front_door.cpp)
 endif()
 
 # A translation unit without exceptions or RTTI that uses the whole core (its own main).
@@ -53,6 +55,15 @@ target_compile_options(test_noexcept PRIVATE -fno-exceptions -fno-rtti -Wall -We
 ffplan_sanitize(test_noexcept)
 add_test(NAME test_noexcept COMMAND test_noexcept)
 set_tests_properties(test_noexcept PROPERTIES LABELS "cpp" TIMEOUT 60)
+
+# float is refused at compile time where the tolerances are set for double (general mount, degree-n LP).
+get_target_property(_ffplan_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+foreach(_case 0 1 2)
+  add_test(NAME test_float_refused_${_case}
+    COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only -DFFPLAN_CASE=${_case} -I${PROJECT_SOURCE_DIR}/include
+            -I${_ffplan_eigen_inc} ${CMAKE_CURRENT_SOURCE_DIR}/cpp/compile_fail_float.cpp)
+  set_tests_properties(test_float_refused_${_case} PROPERTIES LABELS "cpp" PASS_REGULAR_EXPRESSION "static assertion failed: [^\n]*Scalar = double")
+endforeach()
 
 # Install the build tree into a scratch prefix, then configure, build and run an outside project
 # that uses find_package(ffplan CONFIG REQUIRED). Nothing is downloaded.

@@ -74,6 +74,38 @@ DTerms<Scalar> d_terms(const SystemParams<Scalar>& p, const Vector2<Scalar>& q) 
   return d_terms(inertia_constants(p), q);
 }
 
+/// The points of the robot in the plane (paper Fig. 1), m: body CMs c0, c1, c2, joints j1, j2 and the
+/// end effector ee.
+template <class Scalar>
+struct BodyPoints {
+  Vector2<Scalar> c0, j1, c1, j2, c2, ee;
+};
+
+/// The points of the robot for absolute angles theta with the spacecraft CM at c0 (Fig. 1: l_i joint i to
+/// CM i, r_i CM i to joint i + 1).
+template <class Scalar>
+BodyPoints<Scalar> body_points(const SystemParams<Scalar>& p, const Vector3<Scalar>& theta, const Vector2<Scalar>& c0) {
+  using std::cos;
+  using std::sin;
+  const Vector2<Scalar> e0(cos(theta(0)), sin(theta(0))), e1(cos(theta(1)), sin(theta(1))), e2(cos(theta(2)), sin(theta(2)));
+  BodyPoints<Scalar> b;
+  b.c0 = c0;
+  b.j1 = c0 + p.r(0) * e0;
+  b.c1 = b.j1 + p.l(1) * e1;
+  b.j2 = b.c1 + p.r(1) * e1;
+  b.c2 = b.j2 + p.l(2) * e2;
+  b.ee = b.c2 + p.r(2) * e2;
+  return b;
+}
+
+/// The points of the robot with the system CM at the origin (zero momentum keeps it there).
+template <class Scalar>
+BodyPoints<Scalar> body_positions(const SystemParams<Scalar>& p, const Vector3<Scalar>& theta) {
+  const BodyPoints<Scalar> b = body_points(p, theta, Vector2<Scalar>::Zero());
+  const Vector2<Scalar> cm = (p.m(0) * b.c0 + p.m(1) * b.c1 + p.m(2) * b.c2) / p.total_mass();
+  return body_points(p, theta, Vector2<Scalar>(-cm));
+}
+
 /// Relative joint angles from absolute ones: q_1 = theta_1 - theta_0, q_2 = theta_2 - theta_1.
 template <class Scalar>
 Vector2<Scalar> relative_angles(const Vector3<Scalar>& theta) {

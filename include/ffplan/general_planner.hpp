@@ -196,7 +196,7 @@ Status general_setup(GeneralPlan<Scalar>& pl, const SystemParams<Scalar>& params
   if (!(r.min > c.v_min()) || !(r.max < c.v_max()))
     return Status::error(ErrorCode::HOutOfRange,
                          "v(w) = -du/dw leaves the open annulus (rho_min^2, rho_max^2) on the path: no configuration "
-                         "has |Z|^2 = v there; see b4_interval_general() and reachable_attitudes_general()");
+                         "has |Z|^2 = v there; see the b4 interval and the reachable attitudes of this goal");
   return Status::success();
 }
 
@@ -279,6 +279,8 @@ Result<GeneralPlan<Scalar>> plan_general_with_shape(const SystemParams<Scalar>& 
                                                     const Vector3<Scalar>& theta_fin, Scalar T, const Scalar* e,
                                                     int n_e, int w_turns = 0,
                                                     GeneralDiagnostics<Scalar>* diag = nullptr) {
+  static_assert(kHasDoublePrecision<Scalar>,
+                "the general-mount planners need Scalar = double (their Newton and fold tolerances are set for double)");
   Result<GeneralPlan<Scalar>> out;
   out.status = detail::general_setup(out.value, params, theta_in, theta_fin, T, e, n_e, w_turns);
   if (out.status || out.code() == ErrorCode::HOutOfRange) {
@@ -455,6 +457,8 @@ Result<GeneralPlan<Scalar>> plan_numeric(const SystemParams<Scalar>& params, con
                                          const Vector3<Scalar>& theta_fin, Scalar T,
                                          const NumericOptions<Scalar>& opt = NumericOptions<Scalar>{},
                                          GeneralDiagnostics<Scalar>* diag = nullptr) {
+  static_assert(kHasDoublePrecision<Scalar>,
+                "the general-mount planners need Scalar = double (their Newton and fold tolerances are set for double)");
   using std::fabs;
   using std::isfinite;
   using R = Result<GeneralPlan<Scalar>>;
@@ -873,6 +877,8 @@ Result<GeneralB4Interval<Scalar>> b4_interval_general(const SystemParams<Scalar>
                                                       const Vector3<Scalar>& theta_fin,
                                                       const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded(),
                                                       int n_samples = 33) {
+  static_assert(kHasDoublePrecision<Scalar>,
+                "the general-mount planners need Scalar = double (their Newton and fold tolerances are set for double)");
   using std::isfinite;
   using Out = GeneralB4Interval<Scalar>;
   const Status sb = detail::check_bounds(bounds);
@@ -1021,6 +1027,8 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
                                                                 Scalar theta2_fin,
                                                                 const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::paper(),
                                                                 int n_grid = 384) {
+  static_assert(kHasDoublePrecision<Scalar>,
+                "the general-mount planners need Scalar = double (their Newton and fold tolerances are set for double)");
   using std::fabs;
   using std::isfinite;
   using Out = GeneralReachability<Scalar>;

@@ -57,11 +57,13 @@ Result<GeneralCoefficients<Scalar>> general_coefficients(const SystemParams<Scal
   if (!(A > Scalar(0)) || !(C > Scalar(0)))
     return make_error<GeneralCoefficients<Scalar>>(
         ErrorCode::DegenerateCoupling,
-        "l1 = r1 = 0 (upper arm of zero length): K01 = K12 = 0 and the virtual-manipulator lengths g0, g2 are not determined");
+        "l1 = r1 = 0 (upper arm of zero length): K01 = K12 = 0 and the virtual-manipulator lengths g0, g2 are not determined",
+        7);
   if (r0 == Scalar(0) && l2 == Scalar(0))
     return make_error<GeneralCoefficients<Scalar>>(
         ErrorCode::DegenerateCoupling,
-        "r0 = l2 = 0: K01 = K02 = K12 = 0, so v = |Z|^2 is constant and the constraint is integrable (no (u, v, w) chart)");
+        "r0 = l2 = 0: K01 = K02 = K12 = 0, so v = |Z|^2 is constant and the constraint is integrable (no (u, v, w) chart)",
+        8);
   GeneralCoefficients<Scalar> c;
   c.g0 = m0 * r0 * sqrt(A / (M * C));
   c.g1 = sqrt(A * C / M);

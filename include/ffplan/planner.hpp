@@ -303,8 +303,8 @@ Result<CmPath<Scalar>> make_cm_path(const CmCoefficients<Scalar>& alpha, const S
   if (!(hr.max < Scalar(kHLimit)) || !(hr.min > -Scalar(kHLimit)))
     return make_error<CmPath<Scalar>>(ErrorCode::HOutOfRange,
                                       "|h(w)| reaches 1 on the path (Eq. 27 violated, or within 1e-10 of it): the goal "
-                                      "attitude is not reachable with this b4; see reachable_attitudes() and "
-                                      "b4_interval()");
+                                      "attitude is not reachable with this b4; see the b4 interval and the reachable "
+                                      "attitudes of this goal");
   const Status se = detail::check_endpoints(r.value);
   if (!se) return forward_error<CmPath<Scalar>>(se);
   return r;

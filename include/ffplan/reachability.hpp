@@ -635,6 +635,8 @@ Result<Reachability<Scalar>> reachable_attitudes_degree(const SystemParams<Scala
                                                         const Vector3<Scalar>& theta_in, Scalar theta1_fin,
                                                         Scalar theta2_fin, int degree,
                                                         const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::paper()) {
+  static_assert(kHasDoublePrecision<Scalar>, "u(w) of degree > 4 (the exchange LP) needs Scalar = double; the quartic "
+                                             "(reachable_attitudes, max_margin_b4) serves float");
   using Vec = Eigen::Matrix<Scalar, detail::kLpDim, 1>;
   if (degree < 4 || degree > 3 + kMaxShape)
     return make_error<Reachability<Scalar>>(ErrorCode::DegreeInvalid, "the degree of u(w) must be between 4 and 11");
@@ -717,6 +719,8 @@ template <class Scalar>
 Result<ShapeChoice<Scalar>> max_margin_shape(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                              const Vector3<Scalar>& theta_fin, int degree,
                                              const B4Bounds<Scalar>& bounds = B4Bounds<Scalar>::unbounded()) {
+  static_assert(kHasDoublePrecision<Scalar>, "u(w) of degree > 4 (the exchange LP) needs Scalar = double; the quartic "
+                                             "(reachable_attitudes, max_margin_b4) serves float");
   using std::fabs;
   using Vec = Eigen::Matrix<Scalar, detail::kLpDim, 1>;
   if (degree < 4 || degree > 3 + kMaxShape)
@@ -799,9 +803,19 @@ Result<Plan<Scalar>> plan_max_margin(const SystemParams<Scalar>& params, const V
     return make_error<Plan<Scalar>>(ErrorCode::DegreeInvalid, "the degree of u(w) must be between 4 and 11");
   const auto pre = plan_with_shape(params, theta_in, theta_fin, T, zero, degree - 3);
   if (!pre && pre.code() != ErrorCode::HOutOfRange) return pre;
-  const auto sc = max_margin_shape(params, theta_in, theta_fin, degree, bounds);
-  if (!sc) return {{}, sc.status};
-  return plan_with_shape(params, theta_in, theta_fin, T, sc.value.e, sc.value.n_shape);
+  if (degree == 4) {  // exact, any Scalar
+    const auto mc = max_margin_b4(params, theta_in, theta_fin, bounds);
+    if (!mc) return forward_error<Plan<Scalar>>(mc.status);
+    return plan_with_shape(params, theta_in, theta_fin, T, &mc.value.b4, 1);
+  }
+  if constexpr (kHasDoublePrecision<Scalar>) {
+    const auto sc = max_margin_shape(params, theta_in, theta_fin, degree, bounds);
+    if (!sc) return forward_error<Plan<Scalar>>(sc.status);
+    return plan_with_shape(params, theta_in, theta_fin, T, sc.value.e, sc.value.n_shape);
+  } else {
+    return make_error<Plan<Scalar>>(ErrorCode::DegreeInvalid,
+                                    "u(w) of degree > 4 needs Scalar = double (the exchange LP's tolerances)");
+  }
 }
 
 }  // namespace ffplan

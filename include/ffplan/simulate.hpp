@@ -18,9 +18,12 @@ namespace ffplan {
 struct SimOptions {
   double rtol = 1e-10;
   double atol = 1e-12;
-  int n_out = 501;          ///< output samples, uniform on [0, T]
-  long max_steps = 500000;
+  int n_out = 501;          ///< output samples, uniform on [0, T], in [2, kMaxOutputTimes]
+  long max_steps = 500000;  ///< CVODE steps of each model's whole integration
   bool full_model = true;   ///< also integrate the full three-body model
+  bool has_theta_start = false;         ///< start from theta_start (at rest) instead of the plan's theta_in
+  Vector3<double> theta_start = Vector3<double>::Zero();  ///< initial state errors: absolute angles, rad
+  CancelHook cancel{};      ///< optional: polled during the integration
 };
 
 /// Time series and error summary of a forward simulation.
@@ -37,6 +40,8 @@ struct Simulation {
   double final_attitude_error_full = 0;  ///< rad
   double max_model_difference = 0;   ///< max |theta_reduced - theta_full|_inf, rad
   double max_cm_drift = 0;           ///< max |system CM| of the full model, m
+  bool has_full = false;             ///< the full model was run (its fields are meaningful)
+  double final_joint_error = 0;      ///< max_j |q_j(T) - q_j,fin| (reduced model), rad
   long steps = 0, steps_full = 0;
 };
 
@@ -47,11 +52,10 @@ inline Vector2<double> eperp_of(double a) { return Vector2<double>(-std::sin(a),
 
 /// Positions of the three CMs from X = (x_0, y_0, theta_0, theta_1, theta_2) (paper Fig. 1).
 inline void body_positions(const SystemParams<double>& p, const Eigen::Matrix<double, 5, 1>& X, Vector2<double> (&pos)[3]) {
-  const Vector2<double> p0(X(0), X(1));
-  const Vector2<double> j1 = p0 + p.r(0) * e_of(X(2));
-  pos[0] = p0;
-  pos[1] = j1 + p.l(1) * e_of(X(3));
-  pos[2] = j1 + (p.l(1) + p.r(1)) * e_of(X(3)) + p.l(2) * e_of(X(4));
+  const BodyPoints<double> b = body_points(p, Vector3<double>(X(2), X(3), X(4)), Vector2<double>(X(0), X(1)));
+  pos[0] = b.c0;
+  pos[1] = b.c1;
+  pos[2] = b.c2;
 }
 
 /// Full-model accelerations: M(X) X_ddot = Q - sum_i m_i J_i^T (Jdot_i X_dot).
@@ -106,8 +110,15 @@ Result<Simulation> simulate(const PlanT& pl, const SystemParams<double>& true_pa
   VerifyOptions vo;
   vo.rtol = opt.rtol;
   vo.atol = opt.atol;
-  vo.n_check = opt.n_out < 2 ? 2 : opt.n_out;
+  vo.n_check = opt.n_out;
   vo.max_steps = opt.max_steps;
+  vo.cancel = opt.cancel;
+  const Status so = detail::check_verify_options(vo);
+  if (!so) return forward_error<Simulation>(so);
+  const auto probe = evaluate(pl, pl.T);
+  if (!probe) return forward_error<Simulation>(probe.status);
+  if (opt.has_theta_start && (!opt.theta_start.allFinite() || !detail::angles_in_range(opt.theta_start)))
+    return make_error<Simulation>(ErrorCode::AngleOutOfRange, "theta_start must be finite and within +-1e4 rad");
   const InertiaConstants<double> k = inertia_constants(true_params);
   auto torque = [&](double t) {
     const auto st = evaluate(pl, static_cast<Scalar>(t)).value;
@@ -115,7 +126,7 @@ Result<Simulation> simulate(const PlanT& pl, const SystemParams<double>& true_pa
   };
   auto plan_theta = [&](double t) { return evaluate(pl, static_cast<Scalar>(t)).value.theta.template cast<double>().eval(); };
   Simulation sim;
-  const Vector3<double> th_in = pl.theta_in.template cast<double>();
+  const Vector3<double> th_in = opt.has_theta_start ? opt.theta_start : pl.theta_in.template cast<double>().eval();
   const Vector3<double> th_fin = pl.theta_fin.template cast<double>();
 
   // Reduced model, y = (theta_0, q_1, q_2, q1_dot, q2_dot).
@@ -145,6 +156,7 @@ Result<Simulation> simulate(const PlanT& pl, const SystemParams<double>& true_pa
   if (!r1) return {{}, r1.status};
   sim.steps = r1.value.steps;
   sim.final_attitude_error = std::fabs(sim.theta.back()(0) - th_fin(0));
+  sim.final_joint_error = (relative_angles(sim.theta.back()) - relative_angles(th_fin)).cwiseAbs().maxCoeff();
 
   if (opt.full_model) {
     // Full model, y = (X, X_dot), X = (x_0, y_0, theta_0, theta_1, theta_2); start at rest with the CM at 0.
@@ -185,6 +197,7 @@ Result<Simulation> simulate(const PlanT& pl, const SystemParams<double>& true_pa
     const auto r2 = integrate_system<10>(rhs_full, z0, T, vo, obs_full);
     if (!r2) return {{}, r2.status};
     sim.steps_full = r2.value.steps;
+    sim.has_full = true;
     sim.final_attitude_error_full = std::fabs(sim.theta_full.back()(0) - th_fin(0));
   }
   return make_result(sim);

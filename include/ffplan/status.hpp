@@ -53,7 +53,8 @@ enum class ErrorCategory : int {
   X(PlanInvalid, Input, "the plan was not made by a planner (default-constructed)")                            \
   X(ParamsMismatch, Input, "parameters given with a plan differ from the plan's own")                          \
   X(Interrupted, Interrupted, "the caller's cancel hook asked to stop")                                        \
-  X(MethodInvalid, Input, "the requested method or shape does not apply to this mount point")
+  X(MethodInvalid, Input, "the requested method or shape does not apply to this mount point")                  \
+  X(MarginTooSmall, Infeasible, "the best plan's margin min(1 - |h|) is below the requested min_margin")
 
 /// Every way an ffplan call can fail. Ok is zero.
 enum class ErrorCode : int {

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "ffplan/dynamics.hpp"
+#include "ffplan/ranges.hpp"
 #include "ffplan/status.hpp"
 
 namespace ffplan {
@@ -35,26 +36,12 @@ Result<CmCoefficients<Scalar>> cm_coefficients(const SystemParams<Scalar>& p) {
   if (!(a.alpha3 > Scalar(0)))
     return make_error<CmCoefficients<Scalar>>(
         ErrorCode::DegenerateCoupling,
-        "alpha3 (Eq. 22d) is zero: with l2 = 0 or m1 r1 + m0 (l1 + r1) = 0 the CM transform cannot be inverted");
+        "alpha3 (Eq. 22d) is zero: with l2 = 0 or m1 r1 + m0 (l1 + r1) = 0 the CM transform cannot be inverted",
+        p.l(2) == Scalar(0) ? 8 : 7);
   return make_result(a);
 }
 
-/// Largest angle magnitude accepted anywhere (about 1600 turns): beyond it trigonometry loses all
-/// precision and turn counts overflow.
-constexpr double kMaxAngle = 1e4;
 
-namespace detail {
-template <class Scalar>
-bool all_finite(const Vector3<Scalar>& x) {
-  using std::isfinite;
-  return isfinite(x(0)) && isfinite(x(1)) && isfinite(x(2));
-}
-template <class Scalar>
-bool angles_in_range(const Vector3<Scalar>& x) {
-  using std::fabs;
-  return fabs(x(0)) <= Scalar(kMaxAngle) && fabs(x(1)) <= Scalar(kMaxAngle) && fabs(x(2)) <= Scalar(kMaxAngle);
-}
-}  // namespace detail
 
 /// Which of the two inverse solutions theta_2 - theta_1 = sign * arccos(h) + 2 pi turns a pose is on.
 /// sign = +1 is the branch printed in Eq. 26c (theta_2 - theta_1 in (0, pi)); sign = -1 the mirror pose.
@@ -122,7 +109,11 @@ Result<Vector3<Scalar>> cm_inverse(const CmCoefficients<Scalar>& a, Scalar u, Sc
   const Scalar s = sg * sqrt((Scalar(1) - h) * (Scalar(1) + h));  // sin(phi)
   const Scalar theta2 = w + phi + Scalar(2) * pi<Scalar>() * Scalar(branch.turns);  // Eq. 26c
   const Scalar theta0 = (u - a.alpha2 * theta2 - a.alpha3 * s) / a.alpha0;          // Eq. 26a
-  return make_result(Vector3<Scalar>(theta0, w, theta2));                           // Eq. 26b
+  const Vector3<Scalar> theta(theta0, w, theta2);                                   // Eq. 26b
+  if (!detail::all_finite(theta) || !detail::angles_in_range(theta))
+    return make_error<Vector3<Scalar>>(ErrorCode::AngleOutOfRange,
+                                       "the configuration with this (u, v, w) has an angle beyond +-1e4 rad");
+  return make_result(theta);
 }
 
 

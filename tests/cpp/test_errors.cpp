@@ -7,6 +7,7 @@
 #include <ffplan/ffplan.hpp>
 #ifdef FFPLAN_TEST_HAVE_VERIFY
 #include <ffplan/verify.hpp>
+#include <ffplan/simulate.hpp>
 #endif
 
 #include "support.hpp"
@@ -247,13 +248,41 @@ TEST_CASE("verify_attitude: bad tolerances give ToleranceInvalid", "[errors][cvo
   }
 }
 
-TEST_CASE("verify_attitude: a step limit too small gives SolverFailure", "[errors][cvode]") {
+TEST_CASE("verify_attitude: a step budget too small gives WorkLimit, for the whole call", "[errors][cvode]") {
   const auto pl = ffplan::plan(Params::paper_example(), kThetaIn, kThetaFin, 10.0, 1.0);
   ffplan::VerifyOptions o;
   o.n_check = 2;
   o.max_steps = 3;
+  REQUIRE(ffplan::verify_attitude(pl.value, o).code() == ErrorCode::WorkLimit);
+  // The example needs about 280 steps in all: 100 is too few even spread over 1000 output intervals
+  // (a per-interval limit would have allowed 100 steps in each).
+  o.n_check = 1001;
+  o.max_steps = 100;
   const auto r = ffplan::verify_attitude(pl.value, o);
-  REQUIRE(r.code() == ErrorCode::SolverFailure);
+  REQUIRE(r.code() == ErrorCode::WorkLimit);
+  REQUIRE(ffplan::category(r.code()) == ffplan::ErrorCategory::Numerical);
+  o.max_steps = 100000;
+  REQUIRE(ffplan::verify_attitude(pl.value, o).ok());
+  o.n_check = ffplan::kMaxOutputTimes + 1;
+  REQUIRE(ffplan::verify_attitude(pl.value, o).code() == ErrorCode::OptionInvalid);
+  o.n_check = 1;
+  REQUIRE(ffplan::verify_attitude(pl.value, o).code() == ErrorCode::OptionInvalid);
+}
+
+TEST_CASE("verify_attitude and simulate: the cancel hook stops the integration with Interrupted", "[errors][cvode]") {
+  const auto pl = ffplan::plan(Params::paper_example(), kThetaIn, kThetaFin, 10.0, 1.0);
+  int polls = 0;
+  ffplan::VerifyOptions o;
+  o.cancel.data = &polls;
+  o.cancel.fn = [](void* d) { return ++*static_cast<int*>(d) > 3; };
+  const auto r = ffplan::verify_attitude(pl.value, o);
+  REQUIRE(r.code() == ErrorCode::Interrupted);
+  REQUIRE(ffplan::category(r.code()) == ffplan::ErrorCategory::Interrupted);
+  REQUIRE(polls == 4);  // stopped at the first poll that asked
+  polls = 0;
+  ffplan::SimOptions so;
+  so.cancel = o.cancel;
+  REQUIRE(ffplan::simulate(pl.value, Params::paper_example(), so).code() == ErrorCode::Interrupted);
 }
 
 TEST_CASE("integrate_system: bad duration, non-finite start and a failing right-hand side", "[errors][cvode]") {
