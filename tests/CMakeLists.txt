@@ -1,12 +1,23 @@
-# ffplan ctest verification suite (Catch2 2.x). Every expected number comes from an independent
-# computation (first principles, finite differences, AutoDiff, dense LU, brute-force scans).
-find_package(Catch2 2 CONFIG REQUIRED)
+# ffplan ctest verification suite (Catch2 3 or 2, whichever is installed). Every expected number comes
+# from an independent computation (first principles, finite differences, AutoDiff, dense LU, brute-force scans).
+# The tests are written against Catch2 2 (<catch2/catch.hpp>, CATCH_CONFIG_MAIN, Approx); with Catch2 3,
+# tests/catch2_compat/catch2/catch.hpp maps those onto Catch2 3's headers.
+find_package(Catch2 3 CONFIG QUIET)
+if(NOT Catch2_FOUND)
+  find_package(Catch2 2 CONFIG REQUIRED)
+endif()
+message(STATUS "ffplan tests: Catch2 ${Catch2_VERSION}")
 
 set(FFPLAN_TEST_WARNINGS -Wall -Wextra)
 
 # One Catch2 main, compiled once and linked into every test executable.
+add_library(ffplan_catch2 INTERFACE)
+target_link_libraries(ffplan_catch2 INTERFACE Catch2::Catch2)
+if(Catch2_VERSION VERSION_GREATER_EQUAL 3)
+  target_include_directories(ffplan_catch2 INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/catch2_compat)
+endif()
 add_library(ffplan_catch_main OBJECT cpp/catch_main.cpp)
-target_link_libraries(ffplan_catch_main PUBLIC Catch2::Catch2)
+target_link_libraries(ffplan_catch_main PUBLIC ffplan_catch2)
 target_compile_options(ffplan_catch_main PRIVATE ${FFPLAN_TEST_WARNINGS})
 if(FFPLAN_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 + ASan: a false -Wmaybe-uninitialized inside libstdc++'s <regex>, used by Catch2's main.
@@ -20,10 +31,10 @@ function(ffplan_add_test name)
   add_executable(${name} ${ARG_SOURCES} $<TARGET_OBJECTS:ffplan_catch_main>)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
   if(ARG_VERIFY AND TARGET ffplan::verify)
-    target_link_libraries(${name} PRIVATE ffplan::verify Catch2::Catch2)
+    target_link_libraries(${name} PRIVATE ffplan::verify ffplan_catch2)
     target_compile_definitions(${name} PRIVATE FFPLAN_TEST_HAVE_VERIFY=1)
   else()
-    target_link_libraries(${name} PRIVATE ffplan::ffplan Catch2::Catch2)
+    target_link_libraries(${name} PRIVATE ffplan::ffplan ffplan_catch2)
   endif()
   target_compile_options(${name} PRIVATE ${FFPLAN_TEST_WARNINGS})
   ffplan_sanitize(${name})
@@ -54,20 +65,44 @@ ffplan_sanitize(test_noexcept)
 add_test(NAME test_noexcept COMMAND test_noexcept)
 set_tests_properties(test_noexcept PROPERTIES LABELS "cpp" TIMEOUT 60)
 
-# Install the build tree into a scratch prefix, then configure, build and run an outside project
-# that uses find_package(ffplan CONFIG REQUIRED). Nothing is downloaded.
-add_test(NAME test_install_consumer
-  COMMAND ${CMAKE_COMMAND}
-    -DFFPLAN_BUILD_DIR=${CMAKE_BINARY_DIR}
-    -DFFPLAN_PREFIX=${CMAKE_BINARY_DIR}/install-test
-    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-    -DCONSUMER_BINARY_DIR=${CMAKE_BINARY_DIR}/consumer-test
-    -DCONSUMER_GENERATOR=${CMAKE_GENERATOR}
-    -DCONSUMER_CXX_COMPILER=${CMAKE_CXX_COMPILER}
-    -DCONSUMER_BUILD_TYPE=${CMAKE_BUILD_TYPE}
-    -DCONSUMER_WITH_VERIFY=${FFPLAN_BUILD_VERIFY}
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
-set_tests_properties(test_install_consumer PROPERTIES LABELS "install" TIMEOUT 300)
+# The CMake package as an outside project sees it: install the build tree into a scratch prefix (the
+# fixture), then configure, build and run tests/consumer against it: the core alone with SUNDIALS hidden,
+# COMPONENTS verify with SUNDIALS, and COMPONENTS verify with SUNDIALS hidden (a clean not-found).
+# Nothing is downloaded. Names start with test_install_consumer (make test-asan leaves them out).
+set(_ffplan_consumer_args
+  -DFFPLAN_PREFIX=${CMAKE_BINARY_DIR}/install-test
+  -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+  -DCONSUMER_GENERATOR=${CMAKE_GENERATOR}
+  -DCONSUMER_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+  -DCONSUMER_BUILD_TYPE=${CMAKE_BUILD_TYPE})
+set(_ffplan_consumer_script ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+add_test(NAME test_install_consumer_install
+  COMMAND ${CMAKE_COMMAND} -DACTION=install -DFFPLAN_BUILD_DIR=${CMAKE_BINARY_DIR} ${_ffplan_consumer_args}
+    -P ${_ffplan_consumer_script})
+set_tests_properties(test_install_consumer_install PROPERTIES FIXTURES_SETUP ffplan_install)
+set(_ffplan_consumer_modes core)
+if(FFPLAN_BUILD_VERIFY)
+  list(APPEND _ffplan_consumer_modes verify verify-missing)
+  set(_ffplan_hide -DHIDE_DIRS=${SUNDIALS_DIR} -DSUNDIALS_CONFIG_FILE=${SUNDIALS_DIR}/SUNDIALSConfig.cmake)
+endif()
+foreach(mode IN LISTS _ffplan_consumer_modes)
+  string(REPLACE "-" "_" _name "test_install_consumer_${mode}")
+  set(_hide "")
+  if(NOT mode STREQUAL "verify")
+    set(_hide ${_ffplan_hide})
+  endif()
+  add_test(NAME ${_name}
+    COMMAND ${CMAKE_COMMAND} -DACTION=consumer -DCONSUMER_MODE=${mode}
+      -DCONSUMER_BINARY_DIR=${CMAKE_BINARY_DIR}/consumer-test-${mode} ${_ffplan_consumer_args} ${_hide}
+      -P ${_ffplan_consumer_script})
+  set_tests_properties(${_name} PROPERTIES FIXTURES_REQUIRED ffplan_install)
+endforeach()
+set_tests_properties(test_install_consumer_install test_install_consumer_core
+  PROPERTIES LABELS "install" TIMEOUT 300)
+if(FFPLAN_BUILD_VERIFY)
+  set_tests_properties(test_install_consumer_verify test_install_consumer_verify_missing
+    PROPERTIES LABELS "install" TIMEOUT 300)
+endif()
 
 # The fuzz entry point without libFuzzer (any compiler): replays the regression corpus and a fixed
 # stream of random inputs; under FFPLAN_SANITIZE it runs with ASan + UBSan. (make test-fuzz runs libFuzzer.)
