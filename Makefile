@@ -13,7 +13,8 @@ PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypoth
 # Test-only, optional: the Pinocchio cross-check is skipped where it cannot be installed.
 PIP_OPTIONAL := pin
 
-.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean
+.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean \
+  dist test-wheel
 
 all: build
 
@@ -84,7 +85,20 @@ test-fuzz: deps
 test-python: venv
 	$(PY) -m pytest -q tests/python
 
-test: test-cpp test-asan test-fuzz test-python
+test: test-cpp test-asan test-fuzz test-python test-wheel
+
+# Release artefacts (packaging/dist.sh): dist/ffplan-X.tar.gz (sdist) and a manylinux wheel with CVODE
+# bundled by auditwheel. test-wheel installs that wheel into a fresh venv and runs tests/python against
+# it with the system's SUNDIALS hidden (packaging/test_wheel.sh; root, unshare -m).
+DIST_BUILD ?= $(BUILD)-dist
+$(DIST_BUILD)/.dist-stamp: $(PY_SOURCES) README.md LICENSE $(wildcard licenses/*) packaging/dist.sh | deps
+	JOBS=$(JOBS) packaging/dist.sh $(DIST_BUILD)
+	touch $@
+
+dist: $(DIST_BUILD)/.dist-stamp
+
+test-wheel: dist
+	packaging/test_wheel.sh $(DIST_BUILD)
 
 # Benchmarks (never part of make test): C++ at -O3 -DNDEBUG, then Python against NumPy / SciPy.
 BENCH_BUILD ?= $(BUILD)-bench
@@ -96,4 +110,4 @@ bench: deps venv
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 
 clean:
-	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out
+	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out $(DIST_BUILD) dist

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# make test-wheel: the wheel from `make dist`, installed into a fresh venv, on a machine without SUNDIALS.
+# In a private mount namespace (unshare -m, as root) every libsundials* file of the system is covered by an
+# empty file, so nothing can load the system's CVODE. There it checks
+#   - that the hiding works: the unrepaired wheel's ffplan._core fails to import (libsundials...);
+#   - that the repaired wheel imports, from the venv (not the source tree), with its bundled CVODE;
+#   - the Python test suite (tests/python) against the installed package: pytest runs from an empty
+#     temporary directory, with python/ nowhere on sys.path and no cache written into the source tree.
+# Usage: packaging/test_wheel.sh [WORK_DIR]   (default build-dist, as for packaging/dist.sh)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SRC=$PWD
+WORK=$(realpath -m "${1:-build-dist}")
+PYTHON=${PYTHON:-python3}
+wheel=$(ls "$SRC"/dist/ffplan-*manylinux*.whl)
+raw=$(ls "$WORK"/raw/ffplan-*.whl)
+LIBDIR=/usr/lib/x86_64-linux-gnu
+
+if [ "$(id -u)" != 0 ] || ! command -v unshare >/dev/null; then
+  echo "test-wheel needs root and unshare (a private mount namespace hides the system's SUNDIALS)" >&2
+  exit 1
+fi
+
+start=$(date +%s)
+venv=$WORK/venv-wheel
+rm -rf "$venv" "$WORK/raw-site"
+"$PYTHON" -m venv "$venv"
+"$venv/bin/python" -m pip install -q --disable-pip-version-check "$wheel[all,test]"
+"$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --target "$WORK/raw-site" "$raw"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+export SRC WORK LIBDIR venv tmp
+unshare -m -- bash -euo pipefail -c '
+  n=0
+  for f in $(find "$LIBDIR"/ -maxdepth 1 -name "libsundials*" -type f); do mount --bind /dev/null "$f"; n=$((n + 1)); done
+  echo "hid $n SUNDIALS files under $LIBDIR (bind-mounted /dev/null over each)"
+  cd "$tmp"
+  export PYTHONNOUSERSITE=1 MPLBACKEND=Agg
+  unset PYTHONPATH
+  if out=$(PYTHONPATH="$WORK/raw-site" "$venv/bin/python" -c "import ffplan._core" 2>&1); then
+    echo "FAIL: the unrepaired wheel imports: the system SUNDIALS is not hidden" >&2; exit 1
+  fi
+  echo "unrepaired wheel, as expected: $(echo "$out" | tail -n 1)"
+  "$venv/bin/python" - <<PY
+import os, sys, ffplan, ffplan._core as core
+venv = os.path.realpath(os.environ["venv"])
+for m in (ffplan, core):
+    f = os.path.realpath(m.__file__)
+    assert f.startswith(venv + os.sep), f"{m.__name__} imported from {f}, not from the venv {venv}"
+assert not any(os.path.realpath(p or ".") == os.path.realpath(os.path.join(os.environ["SRC"], "python")) for p in sys.path)
+libs = sorted(l.split()[-1] for l in open("/proc/self/maps") if "libsundials" in l)
+assert libs and all("ffplan.libs" in l for l in libs), libs
+print("repaired wheel: ffplan", ffplan.__version__, "from", os.path.dirname(ffplan.__file__))
+print("CVODE loaded from:", *sorted(set(os.path.basename(l) for l in libs)))
+PY
+  "$venv/bin/python" -m pytest -q -p no:cacheprovider --rootdir "$SRC/tests/python" "$SRC/tests/python"
+'
+echo "test-wheel: $(( $(date +%s) - start )) s"
