@@ -14,7 +14,7 @@ PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypoth
 PIP_OPTIONAL := pin
 
 .PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean \
-  dist test-wheel
+  dist test-wheel docs
 
 all: build
 
@@ -100,6 +100,18 @@ dist: $(DIST_BUILD)/.dist-stamp
 test-wheel: dist
 	packaging/test_wheel.sh $(DIST_BUILD)
 
+# API reference (packaging/docs.sh): Doxygen (docs/Doxyfile) and Sphinx (docs/python, on the wheel) into
+# build-docs/, then the index pages and the page of ffplan.plan checked in headless Chromium. Not in
+# make test yet: the Doxygen and Sphinx warnings are not down to zero (FFPLAN_DOCS_STRICT=1 fails on them).
+DOCS_APT := doxygen chromium
+docs: dist
+	@missing=""; for p in $(DOCS_APT); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+	packaging/docs.sh $(BUILD)-docs
+
 # Benchmarks (never part of make test): C++ at -O3 -DNDEBUG, then Python against NumPy / SciPy.
 BENCH_BUILD ?= $(BUILD)-bench
 bench: deps venv
@@ -110,4 +122,4 @@ bench: deps venv
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 
 clean:
-	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out $(DIST_BUILD) dist
+	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out $(DIST_BUILD) dist $(BUILD)-docs
