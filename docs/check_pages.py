@@ -65,7 +65,7 @@ def check(out, page, expected, profile):
         problems.append(f"{page}: the rendered page does not show '{expected}'")
     shot = os.path.join(out, "screens", page.replace("/", "_").replace(".html", ".png"))
     os.makedirs(os.path.dirname(shot), exist_ok=True)
-    r = chromium([f"--screenshot={shot}", url], profile)
+    r = chromium(["--virtual-time-budget=3000", f"--screenshot={shot}", url], profile)
     if r.returncode != 0 or not os.path.isfile(shot):
         problems.append(f"{page}: no screenshot (exit {r.returncode})")
     # Local links and images: the file must exist, and so must the anchor.

@@ -51,7 +51,13 @@ for m in (ffplan, core):
 assert not any(os.path.realpath(p or ".") == os.path.realpath(os.path.join(os.environ["SRC"], "python")) for p in sys.path)
 libs = sorted(l.split()[-1] for l in open("/proc/self/maps") if "libsundials" in l)
 assert libs and all("ffplan.libs" in l for l in libs), libs
+from importlib import metadata
+dist = metadata.distribution("ffplan")
+assert dist.version == ffplan.__version__, (dist.version, ffplan.__version__)  # metadata vs version.hpp
+lic = sorted(str(f) for f in dist.files if "/licenses/" in str(f))
+assert any(f.endswith("/LICENSE") for f in lic) and any("SUNDIALS" in f for f in lic), lic
 print("repaired wheel: ffplan", ffplan.__version__, "from", os.path.dirname(ffplan.__file__))
+print("licence files:", *(f.split("/licenses/", 1)[1] for f in lic))
 print("CVODE loaded from:", *sorted(set(os.path.basename(l) for l in libs)))
 PY
   "$venv/bin/python" -m pytest -q -p no:cacheprovider --rootdir "$SRC/tests/python" "$SRC/tests/python"
