@@ -16,7 +16,8 @@ if(NOT TARGET ffplan::verify)
   message(FATAL_ERROR "the Python module needs ffplan::verify (SUNDIALS CVODE): configure with FFPLAN_BUILD_VERIFY=ON")
 endif()
 
-pybind11_add_module(_core MODULE src/bindings.cpp)
+pybind11_add_module(_core MODULE src/module.cpp src/bind_params.cpp src/bind_dynamics.cpp src/bind_transform.cpp
+  src/bind_planner.cpp src/bind_verify.cpp src/bind_reachability.cpp src/bind_simulate.cpp)
 target_link_libraries(_core PRIVATE ffplan::verify)
 target_compile_options(_core PRIVATE -Wall -Wextra)
 

@@ -101,7 +101,7 @@ BodyPoints<Scalar> body_points(const SystemParams<Scalar>& p, const Vector3<Scal
 /// The points of the robot with the system CM at the origin (zero momentum keeps it there).
 template <class Scalar>
 BodyPoints<Scalar> body_positions(const SystemParams<Scalar>& p, const Vector3<Scalar>& theta) {
-  const BodyPoints<Scalar> b = body_points(p, theta, Vector2<Scalar>::Zero());
+  const BodyPoints<Scalar> b = body_points(p, theta, Vector2<Scalar>(Vector2<Scalar>::Zero()));
   const Vector2<Scalar> cm = (p.m(0) * b.c0 + p.m(1) * b.c1 + p.m(2) * b.c2) / p.total_mass();
   return body_points(p, theta, Vector2<Scalar>(-cm));
 }

@@ -961,6 +961,13 @@ struct GeneralReachability {
   Scalar scan_lo = 0, scan_hi = 0;  ///< the theta_0_fin range scanned (all |w_fin - w_in| <= pi fit in it)
   int n_grid = 0;
   bool empty() const { return n == 0; }
+  /// Index in ok[] of the widest interval (0 when empty).
+  int widest() const {
+    int w = 0;
+    for (int i = 1; i < n; ++i)
+      if (ok[i].hi - ok[i].lo > ok[w].hi - ok[w].lo) w = i;
+    return w;
+  }
 };
 
 namespace detail {

@@ -91,7 +91,7 @@ struct Reachability {
   bool empty = true;
   Scalar lo = 0, hi = 0;  ///< reachable theta_0_fin in the open interval (lo, hi), rad
   ReachEnd<Scalar> at_lo{}, at_hi{};
-  /// The physical limit of any single monotone segment in w (NOTES.md): theta_0_fin in
+  /// The physical limit of any single monotone segment in w (single_segment_bound): theta_0_fin in
   /// (bound_lo, bound_hi), width 4 alpha_3 |w_fin - w_in| / alpha_0, whatever the degree of u(w).
   Scalar bound_lo = 0, bound_hi = 0;
 };
@@ -285,6 +285,34 @@ Result<AffineH<Scalar>> affine_h(const SystemParams<Scalar>& params, const Vecto
   return make_result(A);
 }
 
+namespace detail {
+// The single-segment physical bound: u_fin - u_in = -int v dw with v in (alpha1 - 2 alpha3, alpha1 + 2 alpha3).
+template <class Scalar>
+Interval<Scalar> single_segment_bound(const AffineH<Scalar>& A) {
+  using std::fabs;
+  const CmCoefficients<Scalar>& a = A.alpha;
+  const Scalar dw = A.w_fin - A.w_in;
+  const Scalar xc = A.x_ref + (-a.alpha1 * dw - A.du_ref) / a.alpha0;
+  const Scalar half = Scalar(2) * a.alpha3 * fabs(dw) / a.alpha0;
+  Interval<Scalar> out;
+  out.empty = false;
+  out.lo = xc - half;
+  out.hi = xc + half;
+  return out;
+}
+}  // namespace detail
+
+/// The physical limit of any single rest-to-rest segment along which w = theta_1 moves monotonically
+/// from theta_1_in to theta1_fin (CM mount), whatever the degree of u(w): theta_0_fin in the open
+/// interval (lo, hi) of width 4 alpha_3 |w_fin - w_in| / alpha_0, edged by h = +-1 held throughout.
+template <class Scalar>
+Result<Interval<Scalar>> single_segment_bound(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
+                                             Scalar theta1_fin, Scalar theta2_fin) {
+  const auto A = affine_h(params, theta_in, theta1_fin, theta2_fin);
+  if (!A) return forward_error<Interval<Scalar>>(A.status);
+  return make_result(detail::single_segment_bound(A.value));
+}
+
 /// The feasible b_4 interval for one goal (Eqs. 31-33 decided exactly); empty when none.
 template <class Scalar>
 Result<Interval<Scalar>> b4_interval(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
@@ -319,14 +347,11 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
   const auto Ar = affine_h(params, theta_in, theta1_fin, theta2_fin);
   if (!Ar) return {{}, Ar.status};
   const AffineH<Scalar>& A = Ar.value;
-  const CmCoefficients<Scalar>& a = A.alpha;
   const Scalar dw = A.w_fin - A.w_in;
   Reachability<Scalar> R;
-  // The single-segment physical bound: u_fin - u_in = -int v dw with v in (alpha1 - 2 alpha3, alpha1 + 2 alpha3).
-  const Scalar xc = A.x_ref + (-a.alpha1 * dw - A.du_ref) / a.alpha0;
-  const Scalar half = Scalar(2) * a.alpha3 * fabs(dw) / a.alpha0;
-  R.bound_lo = xc - half;
-  R.bound_hi = xc + half;
+  const Interval<Scalar> bound = detail::single_segment_bound(A);
+  R.bound_lo = bound.lo;
+  R.bound_hi = bound.hi;
   // At s = 1/2 the b_4 term vanishes: |h0 + hx x| < 1 there is a condition on x alone.
   const Scalar hx_mid = A.hx(Scalar(0.5)), h0_mid = A.h0(Scalar(0.5));
   Scalar m1 = A.x_ref + (-Scalar(kHLimit) - h0_mid) / hx_mid, m2 = A.x_ref + (Scalar(kHLimit) - h0_mid) / hx_mid;

@@ -93,8 +93,8 @@ struct SystemOde {
   long calls = 0;
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<SystemOde*>(user);
-    if ((++self->calls & 255) == 0 && self->cancel.requested()) {
-      self->cancelled = true;
+    if (self->cancelled || ((++self->calls & 255) == 0 && self->cancel.requested())) {
+      self->cancelled = true;  // sticky: every later call fails too, whatever CVODE retries
       return -1;
     }
     Eigen::Matrix<double, N, 1> x, dx;

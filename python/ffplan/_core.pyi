@@ -41,10 +41,34 @@ class ErrorCode(enum.StrEnum):
     ParamOutOfRange = "ParamOutOfRange"
     AngleOutOfRange = "AngleOutOfRange"
     GoalOnOtherSheet = "GoalOnOtherSheet"
+    DegreeInvalid = "DegreeInvalid"
+    OptionInvalid = "OptionInvalid"
+    RateOutOfRange = "RateOutOfRange"
+    GoalMissed = "GoalMissed"
+    WorkLimit = "WorkLimit"
+    PlanInvalid = "PlanInvalid"
+    ParamsMismatch = "ParamsMismatch"
+    Interrupted = "Interrupted"
+    MethodInvalid = "MethodInvalid"
+    MarginTooSmall = "MarginTooSmall"
+
+
+class ErrorCategory(enum.StrEnum):
+    """What kind of failure an ErrorCode is: Input, Infeasible, Numerical or Interrupted."""
+    Input = "Input"
+    Infeasible = "Infeasible"
+    Numerical = "Numerical"
+    Interrupted = "Interrupted"
+
+
+ERROR_CATEGORIES: dict[str, ErrorCategory | None]
 
 class FfplanError(ValueError):
-    """An ffplan core call failed; .code is the ErrorCode."""
+    """An ffplan core call failed; .code is the ErrorCode, .category its ErrorCategory."""
     code: ErrorCode | None
+    category: ErrorCategory | None
+    field: str | None
+    index: int | None
 
 class PlanningError(FfplanError):
     """plan() cannot plan this goal; .code is the ErrorCode (e.g. HOutOfRange)."""
@@ -146,6 +170,8 @@ class Plan:
     @property
     def margin(self) -> float: ...
     @property
+    def low_margin(self) -> bool: ...
+    @property
     def alpha(self) -> NDArray[np.float64]: ...
     @property
     def uvw_in(self) -> tuple[float, float, float]: ...
@@ -182,6 +208,8 @@ class GeneralPlan:
     def degree(self) -> int | None: ...
     @property
     def margin(self) -> float | None: ...
+    @property
+    def low_margin(self) -> bool: ...
     @property
     def h_min(self) -> float | None: ...
     @property
@@ -244,6 +272,10 @@ class AttitudeCheck:
     @property
     def final_error(self) -> float: ...
     @property
+    def goal_error(self) -> float: ...
+    @property
+    def joint_goal_error(self) -> float: ...
+    @property
     def theta0_final(self) -> float: ...
     @property
     def steps(self) -> int: ...
@@ -289,17 +321,19 @@ def plan(
     degree: int = 4,
     shape: ArrayLike | None = None,
     method: str = "auto",
+    *,
+    min_margin: float = 0.0,
 ) -> Plan | GeneralPlan:
     """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError."""
 def verify_attitude(
-    params: SystemParams,
-    plan: Plan | GeneralPlan,
+    params: SystemParams | Plan | GeneralPlan,
+    plan: Plan | GeneralPlan | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
     n_check: int = 1001,
     max_steps: int = 200000,
 ) -> AttitudeCheck:
-    """CVODE on Eq. 4."""
+    """CVODE on zero momentum (Eq. 3) along the plan: verify_attitude(plan) or verify_attitude(params, plan)."""
 
 class ActiveConstraint:
     """The constraint active at an interval end: 'h=+1', 'h=-1' (Eq. 27 at w), 'b4_min', 'b4_max' or 'none'."""
@@ -418,7 +452,9 @@ class GeneralReachability:
     def n_grid(self) -> int: ...
 
 class AffineH:
-    """h(s) = h0(s) + hx(s) theta0_fin + hb(s) b4 (Eq. 31), polynomials in s = (w - w_in) / (w_fin - w_in)."""
+    """h(s) = h0(s) + hx(s) (theta0_fin - x_ref) + hb(s) b4 (Eq. 31), polynomials in s = (w - w_in) / (w_fin - w_in)."""
+    @property
+    def x_ref(self) -> float: ...
     @property
     def h0(self) -> NDArray[np.float64]: ...
     @property
@@ -456,13 +492,15 @@ class Simulation:
     @property
     def final_attitude_error(self) -> float: ...
     @property
-    def max_tracking_error_full(self) -> float: ...
+    def final_joint_error(self) -> float: ...
     @property
-    def final_attitude_error_full(self) -> float: ...
+    def max_tracking_error_full(self) -> float | None: ...
     @property
-    def max_model_difference(self) -> float: ...
+    def final_attitude_error_full(self) -> float | None: ...
     @property
-    def max_cm_drift(self) -> float: ...
+    def max_model_difference(self) -> float | None: ...
+    @property
+    def max_cm_drift(self) -> float | None: ...
     @property
     def steps(self) -> int: ...
     @property
@@ -510,5 +548,19 @@ def simulate(
     n_out: int = 501,
     full_model: bool = True,
     max_steps: int = 500000,
+    *,
+    theta_start: ArrayLike | None = None,
 ) -> Simulation:
     """CVODE forward simulation of the feed-forward torques (Eq. 1 + Eq. 3; full three-body model)."""
+
+
+def relative_angles(theta: ArrayLike) -> NDArray[np.float64]:
+    """q1 = theta1 - theta0, q2 = theta2 - theta1 (rad)."""
+
+
+def body_positions(params: SystemParams, theta: ArrayLike) -> dict[str, NDArray[np.float64]]:
+    """c0, j1, c1, j2, c2, ee (m) with the system CM at the origin."""
+
+
+def single_segment_bound(params: SystemParams, theta_in: ArrayLike, theta1_fin: float, theta2_fin: float) -> tuple[float, float]:
+    """The physical limit of theta0_fin for any single monotone segment (CM mount), rad."""

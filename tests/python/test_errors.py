@@ -32,7 +32,10 @@ def with_field(group, i, value):
 def test_bad_params_name_the_field(group, i, value, code, text):
     with pytest.raises(ValueError) as ei:
         ffplan.SystemParams(**with_field(group, i, value))
-    assert str(ei.value) == text
+    # the core's message, then the offending value; the field travels as .field
+    assert str(ei.value) == f"{text} (got {group}{i} = {value:.17g})"
+    assert ei.value.field == f"{group}{i}"
+    assert ei.value.category == ffplan.ErrorCategory.Input
     assert isinstance(ei.value, ffplan.FfplanError)
     assert ei.value.code == code and ei.value.code is ffplan.ErrorCode[code]
 
@@ -179,7 +182,7 @@ def test_sample_and_verify_errors(params, paper_plan):
     assert ei.value.code == "ToleranceInvalid"
     with pytest.raises(ffplan.FfplanError) as ei:
         ffplan.verify_attitude(params, paper_plan, rtol=1e-12, atol=1e-14, max_steps=3)
-    assert ei.value.code == "SolverFailure"
+    assert ei.value.code == "WorkLimit" and ei.value.category == "Numerical"
     with pytest.raises(ValueError, match="n_samples must be >= 2"):
         paper_plan.peaks(1)
 
@@ -307,7 +310,7 @@ def test_simulate_errors(params, paper_plan):
     other = ffplan.SystemParams(**with_field("m", 0, 41.0))
     with pytest.raises(ValueError, match=r"^params must be the SystemParams the plan was made for"):
         ffplan.simulate(other, paper_plan)
-    with pytest.raises(ValueError, match=r"^n_out must be >= 2; got 1"):
+    with pytest.raises(ValueError, match=r"number of check / output times must be in \[2, 1e6\]"):
         ffplan.simulate(params, paper_plan, n_out=1)
     with pytest.raises(ValueError, match=r"^max_steps must be >= 1"):
         ffplan.simulate(params, paper_plan, max_steps=0)
@@ -319,7 +322,7 @@ def test_simulate_errors(params, paper_plan):
         assert ei.value.code == "ToleranceInvalid"
     with pytest.raises(ffplan.FfplanError) as ei:
         ffplan.simulate(params, paper_plan, rtol=1e-12, atol=1e-14, max_steps=3)
-    assert ei.value.code == "SolverFailure"
+    assert ei.value.code == "WorkLimit" and ei.value.category == "Numerical"
 
 
 def test_sensitivity_errors(params, paper_plan):

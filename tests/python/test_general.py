@@ -370,7 +370,7 @@ def test_general_errors(offset, general_plan):
     with pytest.raises(ffplan.FfplanError) as ei:
         ffplan.transform_inverse(offset, u, 1e3, w, theta_guess=THETA_IN)
     assert ei.value.code == "InverseOutOfDomain"
-    with pytest.raises(ValueError, match=r"^b4=None with degree > 4 .* only available for the CM mount \(r0 = 0\)"):
+    with pytest.raises(ValueError, match=r"maximum margin with degree > 4 is available for the CM mount \(r0 = 0\) only"):
         ffplan.plan(offset, THETA_IN, GOAL_OK, T, b4=None, degree=5)
     with pytest.raises(ValueError, match=r"^degree > 4 .* only available for the CM mount"):
         ffplan.reachable_attitudes(offset, THETA_IN, THETA_FIN[1], THETA_FIN[2], degree=5)

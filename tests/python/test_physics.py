@@ -245,9 +245,14 @@ def test_cvode_agrees_and_detects_a_wrong_model(params, paper_plan):
     assert tight.max_error < 1e-9
     loose = ffplan.verify_attitude(params, paper_plan, rtol=1e-4, atol=1e-6)
     assert loose.steps < tight.steps
-    # the same joint motion on a system with a heavier forearm rotates the spacecraft differently
+    # the plan alone is enough, and the goal is checked too
+    alone = ffplan.verify_attitude(paper_plan)
+    assert alone.max_error == chk.max_error and alone.goal_error < 1e-7 and alone.joint_goal_error < 1e-12
+    # params other than the plan's are refused (a model mismatch is simulate(true_params=...)'s question)
     other = ffplan.SystemParams(m=(40, 4, 6), I=(1.667, 0.333, 0.25), l=(0.5, 0.5, 0.5), r=(0, 0.5, 0.5))
-    assert ffplan.verify_attitude(other, paper_plan).final_error > 1e-2
+    with pytest.raises(ffplan.FfplanError) as ei:
+        ffplan.verify_attitude(other, paper_plan)
+    assert ei.value.code == ffplan.ErrorCode.ParamsMismatch and ei.value.category == ffplan.ErrorCategory.Input
     assert "AttitudeCheck(" in repr(chk)
 
 

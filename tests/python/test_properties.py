@@ -307,6 +307,11 @@ rates = st.one_of(floats(-1e6, 1e6), floats(-1.0, 1.0))
 )
 def test_dynamics_outputs_are_finite_at_extreme_valid_inputs(p, theta, theta_dot, qdd):
     q, qd = np.array([theta[1] - theta[0], theta[2] - theta[1]]), np.array(theta_dot[1:])
+    if np.any(np.abs(q) > 1e4):  # relative angles beyond the range policy are refused, by index and value
+        with pytest.raises(ffplan.FfplanError) as ei:
+            ffplan.reduced_inertia(p, q)
+        assert ei.value.code == ffplan.ErrorCode.AngleOutOfRange and ei.value.index == int(np.argmax(np.abs(q) > 1e4))
+        return
     outs = [
         ffplan.pfaffian(p, theta),
         ffplan.angular_momentum(p, theta, theta_dot),
@@ -343,9 +348,14 @@ def test_transforms_are_finite_or_refused_at_extreme_valid_inputs(p, theta, h, b
     v = alpha[1] + 2.0 * alpha[3] * h
     try:
         th = ffplan.transform_inverse(p, u, v, theta[1], branch=branch, turns=turns)
-    except ffplan.FfplanError as e:  # v rounded just outside Eq. 27's domain
+    except ffplan.FfplanError as e:
         check_refusal(e)
-        assert e.code == ffplan.ErrorCode.InverseOutOfDomain and abs(h) > 1.0 - 1e-6
+        if e.code == ffplan.ErrorCode.AngleOutOfRange:  # the configuration lies beyond the angle range
+            th2 = theta[1] + branch * math.acos(max(-1.0, min(1.0, h))) + 2 * math.pi * turns
+            th0 = (u - alpha[2] * th2 - alpha[3] * branch * math.sqrt(max(0.0, 1 - h * h))) / alpha[0]
+            assert not (abs(th0) < 1e4 * (1 - 1e-9) and abs(th2) < 1e4 * (1 - 1e-9))
+            return
+        assert e.code == ffplan.ErrorCode.InverseOutOfDomain and abs(h) > 1.0 - 1e-6  # v rounded just outside Eq. 27
         return
     assert_all_finite([th], "transform_inverse")
 
@@ -447,6 +457,9 @@ def test_bad_angles_of_plan_are_named(which, j, kind):
     check_refusal(ei.value)
 
 
+ALPHA_PAPER = alpha_eq22(ffplan.SystemParams.paper_example())
+
+
 @pytest.mark.parametrize("kind", list(BAD_ANGLES))
 @pytest.mark.parametrize("j", [0, 1, 2])
 def test_bad_angles_of_transforms_are_named(j, kind):
@@ -455,11 +468,20 @@ def test_bad_angles_of_transforms_are_named(j, kind):
     th[j] = BAD_ANGLES[kind]
     with pytest.raises(ffplan.FfplanError) as ei:
         ffplan.transform_forward(p, th)
-    assert str(ei.value).startswith("theta must be"), str(ei.value)
+    # the offending component and value, then the core's message
+    assert str(ei.value).startswith(f"theta[{j}] = ") and "theta must be finite" in str(ei.value) or \
+        "beyond +-1e4 rad" in str(ei.value), str(ei.value)
+    assert ei.value.index == j
     uvw = list(ffplan.transform_forward(p, PAPER_IN))
     uvw[j] = BAD_ANGLES[kind]
-    if j == 0 and math.isfinite(uvw[0]):  # u is a momentum-like sum (Eq. 25a), not an angle: any finite u is valid
-        assert np.all(np.isfinite(ffplan.transform_inverse(p, *uvw)))
+    if j == 0 and math.isfinite(uvw[0]):  # u is a momentum-like sum (Eq. 25a): valid when theta0 stays in range
+        th0 = (uvw[0] - ALPHA_PAPER[2] * PAPER_IN[2] - ALPHA_PAPER[3] * math.sin(PAPER_IN[2] - PAPER_IN[1])) / ALPHA_PAPER[0]
+        if abs(th0) < 1e4 * (1 - 1e-9):
+            assert np.all(np.isfinite(ffplan.transform_inverse(p, *uvw)))
+        else:
+            with pytest.raises(ffplan.FfplanError) as ei:
+                ffplan.transform_inverse(p, *uvw)
+            assert ei.value.code == ffplan.ErrorCode.AngleOutOfRange
         return
     with pytest.raises(ffplan.FfplanError) as ei:
         ffplan.transform_inverse(p, *uvw)

@@ -324,7 +324,7 @@ def test_spacecraft_inertia_error_scales_the_attitude_change(params, paper_plan)
     assert s.final_attitude_error_full == pytest.approx(expect, abs=1e-6)
     assert s.max_model_difference < 1e-6  # the two models agree on the mis-modelled system too
     s2 = ffplan.simulate(params, paper_plan, true_params=with_scaled(params, "I", 0, 1.1), full_model=False, n_out=11)
-    assert s2.t.shape == (11,) and s2.theta_full.shape == (0, 3) and np.isnan(s2.max_model_difference)
+    assert s2.t.shape == (11,) and s2.theta_full.shape == (0, 3) and s2.max_model_difference is None and s2.max_cm_drift is None
     assert s2.final_attitude_error == pytest.approx(expect, abs=1e-6)
 
 

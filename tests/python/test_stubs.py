@@ -52,7 +52,8 @@ def runtime_params(func):
             cur += ch
     if cur.strip():
         parts.append(cur)
-    return [p.split(":")[0].split("=")[0].strip() for p in parts]
+    names = [p.split(":")[0].split("=")[0].strip() for p in parts]
+    return [n for n in names if n != "*"]  # pybind11 shows keyword-only markers as '*'; the stub's AST has none
 
 
 def stub_params(node):
@@ -93,7 +94,7 @@ def test_class_members_match():
             assert [c.name for c in cls] == [n for n in members]
             continue
         if issubclass(cls, BaseException):
-            assert set(members) <= {"code"}
+            assert set(members) <= {"code", "category", "field", "index"}
             continue
         dunder_ok = {"__init__", "__getitem__", "__contains__", "__iter__", "__len__"}
         stub_names = {n for n in members if not n.startswith("_") or n in dunder_ok}
@@ -138,7 +139,7 @@ def test_class_members_match():
         ("transform_inverse", "Eq. 19"),
         ("plan", "Eq. 19"),
         ("plan", "Eq. 28"),
-        ("verify_attitude", "Eq. 4"),
+        ("verify_attitude", "Eq. 3"),
         ("affine_h", "Eq. 31"),
         ("b4_interval", "Eq. 31"),
         ("reachable_attitudes", "Eq. 31"),

@@ -1,0 +1,128 @@
+// ffplan._core: bindings of simulate.hpp (forward simulation of the feed-forward torques).
+#include "convert.hpp"
+
+namespace ffplan_py {
+
+void bind_simulate(py::module_& m) {
+  using S = SimulationPy;
+  py::class_<S>(m, "Simulation",
+                "A forward simulation of a plan's feed-forward torques (Eq. 1) by CVODE, from rest at theta_in (or\n"
+                "theta_start), with the reduced model (Eq. 1 + Eq. 3) and the full three-body model. Arrays over the N\n"
+                "output times; the full model's summary fields are None when it was not run.")
+      .def_readonly("t", &S::t, "times, s (N,)")
+      .def_readonly("theta", &S::theta, "absolute angles of the reduced model (Eq. 1 + Eq. 3), rad (N, 3)")
+      .def_readonly("theta_full", &S::theta_full,
+                    "absolute angles of the full three-body model (from body positions, no Appendix A), rad (N, 3);\n"
+                    "shape (0, 3) with full_model=False")
+      .def_readonly("theta_plan", &S::theta_plan, "the plan's angles at the same times (Eq. 26), rad (N, 3)")
+      .def_readonly("tau", &S::tau, "the applied feed-forward torques tau_1, tau_2 (Eq. 1, planning model), N m (N, 2)")
+      .def_readonly("cm_full", &S::cm_full, "system CM of the full model, m (N, 2) (stays at the origin)")
+      .def_readonly("max_tracking_error", &S::max_tracking_error,
+                    "max over t of max_j |q_j(sim) - q_j(plan)| (reduced model), rad")
+      .def_readonly("final_attitude_error", &S::final_attitude_error, "|theta0(T) - theta0_fin| (reduced model), rad")
+      .def_readonly("final_joint_error", &S::final_joint_error,
+                    "max_j |q_j(T) - q_j,fin| (reduced model; q1 = theta1 - theta0, q2 = theta2 - theta1), rad")
+      .def_readonly("max_tracking_error_full", &S::max_tracking_error_full, "the same for the full model, rad (None if not run)")
+      .def_readonly("final_attitude_error_full", &S::final_attitude_error_full, "full model, rad (None if not run)")
+      .def_readonly("max_model_difference", &S::max_model_difference,
+                    "max |theta(reduced) - theta(full)|_inf, rad (None if the full model was not run)")
+      .def_readonly("max_cm_drift", &S::max_cm_drift, "max |system CM| of the full model, m (None if not run)")
+      .def_readonly("steps", &S::steps, "CVODE steps, reduced model")
+      .def_readonly("steps_full", &S::steps_full, "CVODE steps, full model (0 if not run)")
+      .def(py::pickle(
+          [](const S& s) {
+            return py::make_tuple(s.t, s.theta, s.theta_full, s.theta_plan, s.tau, s.cm_full, s.max_tracking_error,
+                                  s.final_attitude_error, s.final_joint_error, s.max_tracking_error_full,
+                                  s.final_attitude_error_full, s.max_model_difference, s.max_cm_drift, s.steps,
+                                  s.steps_full);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 15) throw py::value_error("Simulation: bad pickle state");
+            S s;
+            s.t = t[0]; s.theta = t[1]; s.theta_full = t[2]; s.theta_plan = t[3]; s.tau = t[4]; s.cm_full = t[5];
+            s.max_tracking_error = t[6].cast<double>();
+            s.final_attitude_error = t[7].cast<double>();
+            s.final_joint_error = t[8].cast<double>();
+            s.max_tracking_error_full = t[9]; s.final_attitude_error_full = t[10];
+            s.max_model_difference = t[11]; s.max_cm_drift = t[12];
+            s.steps = t[13].cast<long>();
+            s.steps_full = t[14].cast<long>();
+            return s;
+          }))
+      .def("__repr__", [](const S& s) {
+        return "Simulation(" + std::to_string(py::array(s.t).size()) + " samples, max_tracking_error=" +
+               fmt(s.max_tracking_error, "%.3e") + ", final_attitude_error=" + fmt(s.final_attitude_error, "%.3e") +
+               (s.max_model_difference.is_none() ? std::string()
+                                                 : ", max_model_difference=" + fmt(s.max_model_difference.cast<double>(), "%.3e")) +
+               ")";
+      });
+
+  m.def(
+      "simulate",
+      [](const Params& p, py::object plan_obj, py::object true_obj, double rtol, double atol, int n_out, bool full_model,
+         long max_steps, py::object start_obj) {
+        const bool is_cm_plan = py::isinstance<PlanD>(plan_obj);
+        if (!is_cm_plan && !py::isinstance<GeneralPlanPy>(plan_obj)) throw py::type_error(plan_type_message(plan_obj));
+        const Params& plan_params =
+            is_cm_plan ? plan_obj.cast<const PlanD&>().params : plan_obj.cast<const GeneralPlanPy&>().pl.params;
+        check_plan_params(&p, plan_params);
+        if (!true_obj.is_none() && !py::isinstance<Params>(true_obj))
+          throw py::type_error("true_params must be a SystemParams or None; got " +
+                               std::string(py::str(py::type::of(true_obj).attr("__name__"))));
+        const Params tp = true_obj.is_none() ? p : true_obj.cast<Params>();
+        ffplan::SimOptions opt;
+        opt.rtol = rtol;
+        opt.atol = atol;
+        opt.n_out = n_out;
+        opt.full_model = full_model;
+        opt.max_steps = max_steps;
+        opt.cancel = python_cancel_hook();
+        if (!start_obj.is_none()) {
+          opt.has_theta_start = true;
+          opt.theta_start = vec3_arg(start_obj, "theta_start");
+        }
+        ffplan::Result<ffplan::Simulation> r;
+        if (is_cm_plan) {
+          const PlanD& pl = plan_obj.cast<const PlanD&>();
+          py::gil_scoped_release release;
+          r = ffplan::simulate(pl, tp, opt);
+        } else {
+          const GeneralPlanD& pl = plan_obj.cast<const GeneralPlanPy&>().pl;
+          py::gil_scoped_release release;
+          r = ffplan::simulate(pl, tp, opt);
+        }
+        const ffplan::Simulation& sim = value_or_interrupt(r);
+        SimulationPy out;
+        out.t = to_numpy(sim.t.data(), static_cast<py::ssize_t>(sim.t.size()));
+        out.theta = rows_numpy<3>(sim.theta);
+        out.theta_full = rows_numpy<3>(sim.theta_full);
+        out.theta_plan = rows_numpy<3>(sim.theta_plan);
+        out.tau = rows_numpy<2>(sim.tau);
+        out.cm_full = rows_numpy<2>(sim.cm_full);
+        out.max_tracking_error = sim.max_tracking_error;
+        out.final_attitude_error = sim.final_attitude_error;
+        out.final_joint_error = sim.final_joint_error;
+        if (sim.has_full) {
+          out.max_tracking_error_full = py::float_(sim.max_tracking_error_full);
+          out.final_attitude_error_full = py::float_(sim.final_attitude_error_full);
+          out.max_model_difference = py::float_(sim.max_model_difference);
+          out.max_cm_drift = py::float_(sim.max_cm_drift);
+        }
+        out.steps = sim.steps;
+        out.steps_full = sim.steps_full;
+        return out;
+      },
+      "params"_a, "plan"_a, "true_params"_a = py::none(), "rtol"_a = 1e-10, "atol"_a = 1e-12, "n_out"_a = 501,
+      "full_model"_a = true, "max_steps"_a = 500000, py::kw_only(), "theta_start"_a = py::none(),
+      "Forward simulation: applies the plan's feed-forward joint torques (Eq. 1, computed with params =\n"
+      "plan.params) from rest at theta_in (or at theta_start: absolute angles, rad, for initial-state errors) to\n"
+      "the system true_params (None: params; differ for sensitivity studies) and integrates with SUNDIALS CVODE\n"
+      "the reduced dynamics H(q) q_ddot + C q_dot = tau (Eq. 1, App. A) with theta0 from zero momentum (Eq. 3),\n"
+      "and, if full_model, the full three-body equations of motion written from the bodies' positions. n_out\n"
+      "uniform output times on [0, T] (2..1e6); max_steps bounds each model's whole integration; Ctrl-C\n"
+      "interrupts. plan: a Plan or a GeneralPlan (any mount point). Returns a Simulation.\n"
+      "Raises FfplanError (ParamsMismatch when params is not plan.params, ToleranceInvalid, OptionInvalid,\n"
+      "WorkLimit, SolverFailure) or TypeError (plan of another type).");
+}
+
+}  // namespace ffplan_py

@@ -1,0 +1,83 @@
+// ffplan._core: bindings of verify.hpp (the CVODE attitude check).
+#include "convert.hpp"
+
+namespace ffplan_py {
+
+void bind_verify(py::module_& m) {
+  using AC = ffplan::AttitudeCheck;
+  py::class_<AC>(m, "AttitudeCheck",
+                 "What CVODE found when integrating zero momentum (Eq. 3) along a plan's joint motion: against the\n"
+                 "plan's own theta0(t) and against the requested goal.")
+      .def(py::init<>())
+      .def_readonly("max_error", &AC::max_error, "max |theta0(CVODE) - theta0(plan)| over the check times, rad")
+      .def_readonly("final_error", &AC::final_error, "|theta0(CVODE) - theta0(plan)| at t = T, rad")
+      .def_readonly("goal_error", &AC::goal_error, "|theta0(CVODE, T) - theta0_fin|: CVODE against the requested goal, rad")
+      .def_readonly("joint_goal_error", &AC::joint_goal_error,
+                    "max_j |q_j(plan, T) - q_j,fin|: the plan's joints at T against the goal, rad")
+      .def_readonly("theta0_final", &AC::theta0_final, "CVODE's theta0(T), rad")
+      .def_readonly("steps", &AC::steps, "CVODE steps")
+      .def_readonly("rhs_evals", &AC::rhs_evals, "right-hand side evaluations")
+      .def(py::pickle(
+          [](const AC& a) {
+            return py::make_tuple(a.max_error, a.final_error, a.goal_error, a.joint_goal_error, a.theta0_final, a.steps,
+                                  a.rhs_evals);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 7) throw py::value_error("AttitudeCheck: bad pickle state");
+            return AC{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<double>(), t[3].cast<double>(),
+                      t[4].cast<double>(), t[5].cast<long>(),   t[6].cast<long>()};
+          }))
+      .def("__repr__", [](const AC& a) {
+        return "AttitudeCheck(max_error=" + fmt(a.max_error, "%.3e") + ", final_error=" + fmt(a.final_error, "%.3e") +
+               ", goal_error=" + fmt(a.goal_error, "%.3e") + ", theta0_final=" + fmt(a.theta0_final, "%.10g") +
+               ", steps=" + std::to_string(a.steps) + ", rhs_evals=" + std::to_string(a.rhs_evals) + ")";
+      });
+
+  auto verify = [](const Params* p, py::object plan_obj, double rtol, double atol, int n_check, long max_steps) {
+    ffplan::VerifyOptions opt;
+    opt.rtol = rtol;
+    opt.atol = atol;
+    opt.n_check = n_check;
+    opt.max_steps = max_steps;
+    opt.cancel = python_cancel_hook();
+    ffplan::Result<AC> r;
+    if (py::isinstance<PlanD>(plan_obj)) {
+      const PlanD& pl = plan_obj.cast<const PlanD&>();
+      check_plan_params(p, pl.params);
+      py::gil_scoped_release release;
+      r = ffplan::verify_attitude(pl, opt);
+    } else if (py::isinstance<GeneralPlanPy>(plan_obj)) {
+      const GeneralPlanD& pl = plan_obj.cast<const GeneralPlanPy&>().pl;
+      check_plan_params(p, pl.params);
+      py::gil_scoped_release release;
+      r = ffplan::verify_attitude(pl, opt);
+    } else {
+      throw py::type_error(plan_type_message(plan_obj));
+    }
+    return value_or_interrupt(r);
+  };
+  const char* doc =
+      "Independent check of a plan's attitude: SUNDIALS CVODE integrates zero angular momentum in relative\n"
+      "coordinates (Eq. 3), theta0_dot = -((D1 + D2) q1_dot + D2 q2_dot) / D, along the plan's joint motion\n"
+      "(D > 0 for every configuration and mount point, so the check is regular everywhere), and compares with the\n"
+      "plan's theta0(t) (Eq. 26a; for a GeneralPlan its Newton or quadrature theta0) at n_check uniform times and\n"
+      "with the requested goal (goal_error, joint_goal_error). Call verify_attitude(plan) or\n"
+      "verify_attitude(params, plan) (plan: a Plan or a GeneralPlan); params, if given,\n"
+      "must be plan.params (a model mismatch is a question for simulate(true_params=...)). max_steps bounds the\n"
+      "whole integration; Ctrl-C interrupts it. Returns an AttitudeCheck; FfplanError (ParamsMismatch,\n"
+      "ToleranceInvalid, OptionInvalid, WorkLimit, SolverFailure).";
+  m.def(
+      "verify_attitude",
+      [verify](py::object first, py::object plan_obj, double rtol, double atol, int n_check, long max_steps) {
+        if (plan_obj.is_none()) return verify(nullptr, first, rtol, atol, n_check, max_steps);  // verify_attitude(plan)
+        if (!py::isinstance<Params>(first))
+          throw py::type_error("verify_attitude(plan) or verify_attitude(params, plan): params must be a SystemParams; got " +
+                               std::string(py::str(py::type::of(first).attr("__name__"))));
+        const Params& p = first.cast<const Params&>();
+        return verify(&p, plan_obj, rtol, atol, n_check, max_steps);
+      },
+      "params"_a, "plan"_a = py::none(), "rtol"_a = 1e-10, "atol"_a = 1e-12, "n_check"_a = 1001,
+      "max_steps"_a = 200000, doc);
+}
+
+}  // namespace ffplan_py
