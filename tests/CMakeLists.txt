@@ -44,6 +44,7 @@ if(TARGET ffplan::verify)
   ffplan_add_test(test_reachability VERIFY SOURCES cpp/test_reachability.cpp)
   ffplan_add_test(test_simulate VERIFY SOURCES cpp/test_simulate.cpp)
   ffplan_add_test(test_general_planner VERIFY SOURCES cpp/test_general_planner.cpp)
+  ffplan_add_test(test_limits VERIFY SOURCES cpp/test_limits.cpp)
 endif()
 
 # A translation unit without exceptions or RTTI that uses the whole core (its own main).

@@ -41,6 +41,11 @@ enum class ErrorCode : int {
   AngleOutOfRange,     ///< an angle beyond +-1e4 rad (about 1600 turns)
   // general-mount planner (ffplan/general_planner.hpp; appended)
   GoalOnOtherSheet,    ///< continuation from theta_in ends on another solution of (u, v, w)_fin than theta_fin
+  // actuator and joint limits (ffplan/limits.hpp, ffplan/time_optimal.hpp; appended)
+  LimitsInvalid,       ///< a Limits bound is NaN, not > 0, or a joint range has lo >= hi (input)
+  JointRangeViolated,  ///< the path leaves a joint-angle range: no timing can fix it (infeasible)
+  TimingOptionInvalid, ///< a re-timing option is out of range (number of knots, smoothing window) (input)
+  RetimingStalled,     ///< the time-optimal profile needs s_dot = 0 inside the path: no finite duration (infeasible)
 };
 
 /// Outcome of a fallible call: a code and a static, human-readable message (never null).
@@ -107,6 +112,10 @@ constexpr const char* to_string(ErrorCode c) {
     case ErrorCode::ParamOutOfRange: return "ParamOutOfRange";
     case ErrorCode::AngleOutOfRange: return "AngleOutOfRange";
     case ErrorCode::GoalOnOtherSheet: return "GoalOnOtherSheet";
+    case ErrorCode::LimitsInvalid: return "LimitsInvalid";
+    case ErrorCode::JointRangeViolated: return "JointRangeViolated";
+    case ErrorCode::TimingOptionInvalid: return "TimingOptionInvalid";
+    case ErrorCode::RetimingStalled: return "RetimingStalled";
   }
   return "Unknown";
 }

@@ -1,0 +1,439 @@
+// ffplan: actuator and joint limits of the arm, and the shortest quintic timing that respects them.
+//
+// The zero-momentum constraint du + v dw = 0 does not involve time, so where the spacecraft ends
+// depends only on the geometric path; a plan's timing can be changed freely. Along a fixed path with
+// the quintic law s(t / T) of duration T, joint rates scale exactly as 1/T and joint accelerations and
+// torques (Eq. 1: tau = H(q) q_ddot + C(q, q_dot) q_dot, both terms quadratic in 1/T) exactly as 1/T^2.
+// minimum_duration() turns the peaks of one plan into the shortest T in closed form. Joint-angle ranges
+// are a property of the path (no timing changes them): check_joint_ranges().
+// Core rules: no heap, no exceptions, templated on Scalar.
+#pragma once
+
+#include <cmath>
+#include <limits>
+#include <type_traits>
+#include <utility>
+
+#include "ffplan/dynamics.hpp"
+#include "ffplan/general_planner.hpp"
+#include "ffplan/planner.hpp"
+#include "ffplan/polynomial.hpp"
+#include "ffplan/status.hpp"
+
+namespace ffplan {
+
+/// The scalar type of a plan-like type (Plan<S>, GeneralPlan<S>, RetimedPlan<...>): the type of its T.
+template <class PlanT>
+using plan_scalar_t = typename std::decay<decltype(std::declval<const PlanT&>().T)>::type;
+
+/// Bounds of the two joints, relative joint angles q1 = theta1 - theta0, q2 = theta2 - theta1 (SI units).
+/// |tau_j| <= tau_max(j) and |q_dot_j| <= q_dot_max(j) (both required: finite and > 0);
+/// |q_ddot_j| <= q_ddot_max(j) (+inf: no bound); q_lo(j) <= q_j <= q_hi(j) (-inf / +inf: no bound).
+template <class Scalar>
+struct Limits {
+  static Scalar inf() { return std::numeric_limits<Scalar>::infinity(); }
+  Vector2<Scalar> tau_max = Vector2<Scalar>::Constant(inf());     ///< N m
+  Vector2<Scalar> q_dot_max = Vector2<Scalar>::Constant(inf());   ///< rad/s
+  Vector2<Scalar> q_ddot_max = Vector2<Scalar>::Constant(inf());  ///< rad/s^2; +inf: no bound
+  Vector2<Scalar> q_lo = Vector2<Scalar>::Constant(-inf());       ///< rad; -inf: no bound
+  Vector2<Scalar> q_hi = Vector2<Scalar>::Constant(inf());        ///< rad; +inf: no bound
+
+  bool has_q_ddot_bound(int j) const { return q_ddot_max(j) < inf(); }
+  bool has_range(int j) const { return q_lo(j) > -inf() || q_hi(j) < inf(); }
+
+  /// Checks every field; the first failure names the field. If bad is given, it receives the
+  /// offending value (for messages that quote it).
+  Status validate(Scalar* bad = nullptr) const;
+};
+
+namespace detail {
+inline const char* const kLimitsMessages[8] = {
+    "tau_max[0] (joint 1 torque bound) must be finite and > 0 N m",
+    "tau_max[1] (joint 2 torque bound) must be finite and > 0 N m",
+    "q_dot_max[0] (joint 1 rate bound) must be finite and > 0 rad/s",
+    "q_dot_max[1] (joint 2 rate bound) must be finite and > 0 rad/s",
+    "q_ddot_max[0] (joint 1 acceleration bound) must be > 0 rad/s^2 (+inf for no bound)",
+    "q_ddot_max[1] (joint 2 acceleration bound) must be > 0 rad/s^2 (+inf for no bound)",
+    "q_range[0] (range of q1 = theta1 - theta0) must have lo < hi, neither NaN (rad; -inf / +inf for no bound)",
+    "q_range[1] (range of q2 = theta2 - theta1) must have lo < hi, neither NaN (rad; -inf / +inf for no bound)",
+};
+}  // namespace detail
+
+template <class Scalar>
+Status Limits<Scalar>::validate(Scalar* bad) const {
+  using std::isfinite;
+  using std::isnan;
+  auto fail = [&](int msg, Scalar value) {
+    if (bad) *bad = value;
+    return Status::error(ErrorCode::LimitsInvalid, detail::kLimitsMessages[msg]);
+  };
+  for (int j = 0; j < 2; ++j)
+    if (!isfinite(tau_max(j)) || !(tau_max(j) > Scalar(0))) return fail(j, tau_max(j));
+  for (int j = 0; j < 2; ++j)
+    if (!isfinite(q_dot_max(j)) || !(q_dot_max(j) > Scalar(0))) return fail(2 + j, q_dot_max(j));
+  for (int j = 0; j < 2; ++j)
+    if (isnan(q_ddot_max(j)) || !(q_ddot_max(j) > Scalar(0))) return fail(4 + j, q_ddot_max(j));
+  for (int j = 0; j < 2; ++j) {
+    if (isnan(q_lo(j))) return fail(6 + j, q_lo(j));
+    if (isnan(q_hi(j)) || !(q_lo(j) < q_hi(j))) return fail(6 + j, q_hi(j));
+  }
+  return Status::success();
+}
+
+/// Which kind of bound a result refers to.
+enum class BoundKind : int { None = 0, Torque, Rate, Acceleration, JointRange };
+
+constexpr const char* to_string(BoundKind k) {
+  switch (k) {
+    case BoundKind::None: return "none";
+    case BoundKind::Torque: return "torque";
+    case BoundKind::Rate: return "rate";
+    case BoundKind::Acceleration: return "acceleration";
+    case BoundKind::JointRange: return "joint_range";
+  }
+  return "unknown";
+}
+
+/// A bound of one joint (joint 0 or 1 for q1 / tau_1 and q2 / tau_2).
+struct ActiveBound {
+  BoundKind kind = BoundKind::None;
+  int joint = -1;
+};
+
+/// Where a path leaves a joint-angle range (the diagnostic of ErrorCode::JointRangeViolated).
+template <class Scalar>
+struct RangeViolation {
+  int joint = -1;      ///< 0: q1, 1: q2
+  bool above = false;  ///< true: q_j > q_hi(j); false: q_j < q_lo(j)
+  Scalar s = 0;        ///< path parameter of the worst point
+  Scalar t = 0;        ///< its time in the plan that was checked, s
+  Scalar value = 0;    ///< q_j there, rad
+  Scalar bound = 0;    ///< the bound it crosses, rad
+};
+
+namespace detail {
+
+// tau in [0, 1] with s(tau) = s for the quintic law of Eq. 17a (monotone): Newton safeguarded by bisection.
+template <class Scalar>
+Scalar quintic_inverse(Scalar s) {
+  using std::fabs;
+  if (!(s > Scalar(0))) return Scalar(0);
+  if (!(s < Scalar(1))) return Scalar(1);
+  Scalar lo = 0, hi = 1, x = s;
+  for (int it = 0; it < 200; ++it) {
+    Scalar d[4];
+    QuinticTiming<Scalar>::eval(x, d);
+    const Scalar f = d[0] - s;
+    if (f == Scalar(0)) return x;
+    if (f < Scalar(0)) lo = x; else hi = x;
+    Scalar xn = d[1] > Scalar(0) ? x - f / d[1] : lo;
+    if (!(xn > lo && xn < hi)) xn = lo + (hi - lo) / Scalar(2);
+    if (fabs(xn - x) <= Scalar(4) * std::numeric_limits<Scalar>::epsilon() * x || !(hi - lo > Scalar(0))) return xn;
+    x = xn;
+  }
+  return x;
+}
+
+// Whether the plan's timing is the quintic of Eq. 17a in s (analytic planners) or s = t / T (numeric planner).
+template <class Scalar>
+bool timing_is_quintic(const Plan<Scalar>&) {
+  return true;
+}
+template <class Scalar>
+bool timing_is_quintic(const GeneralPlan<Scalar>& pl) {
+  return pl.method != PlanMethod::Numeric;
+}
+
+/// The plan's own time at path parameter s.
+template <class PlanT>
+plan_scalar_t<PlanT> path_time(const PlanT& pl, plan_scalar_t<PlanT> s) {
+  using Scalar = plan_scalar_t<PlanT>;
+  if (s < Scalar(0)) s = Scalar(0);
+  if (s > Scalar(1)) s = Scalar(1);
+  return pl.T * (timing_is_quintic(pl) ? quintic_inverse(s) : s);
+}
+
+/// A point of the geometric path: angles and their first two derivatives in s, and the plan's state there.
+template <class Scalar>
+struct LimitsPathPoint {
+  Vector3<Scalar> theta, theta_s, theta_ss;  ///< absolute angles
+  Vector2<Scalar> q, q_s, q_ss;              ///< relative joint angles
+  PlanState<Scalar> state;                   ///< the base plan's state at the same point (u, v, w, h)
+};
+
+// Adapter until evaluate_path() is on main: path derivatives from evaluate() by the chain rule,
+// theta_dot = theta_s s_dot, theta_ddot = theta_ss s_dot^2 + theta_s s_ddot. The quintic's s_dot vanishes at
+// the ends: theta_s is taken 1e-12 (float: 16 eps) inside the path there, and theta_ss (whose chain-rule
+// division by s_dot^2 loses digits as eps / s) at least 1e-6 (float: 100 eps^(2/3)) inside.
+template <class PlanT>
+Result<LimitsPathPoint<plan_scalar_t<PlanT>>> path_point(const PlanT& pl, plan_scalar_t<PlanT> s) {
+  using Scalar = plan_scalar_t<PlanT>;
+  using Out = LimitsPathPoint<Scalar>;
+  if (s < Scalar(0)) s = Scalar(0);
+  if (s > Scalar(1)) s = Scalar(1);
+  const bool quintic = timing_is_quintic(pl);
+  // State at s; s_dot and s_ddot of the plan's own timing there.
+  auto at = [&](Scalar sx, PlanState<Scalar>& st, Scalar& sd, Scalar& sdd) -> Status {
+    const Scalar tau = quintic ? quintic_inverse(sx) : sx;
+    const auto e = evaluate(pl, tau * pl.T);
+    if (!e) return e.status;
+    st = e.value;
+    sd = Scalar(1) / pl.T;
+    sdd = 0;
+    if (quintic) {
+      Scalar q5[4];
+      QuinticTiming<Scalar>::eval(tau, q5);
+      sd = q5[1] / pl.T;
+      sdd = q5[2] / (pl.T * pl.T);
+    }
+    return Status::success();
+  };
+  auto inside = [&](Scalar e) { return s < e ? e : (s > Scalar(1) - e ? Scalar(1) - e : s); };
+  Out p;
+  Scalar sd, sdd;
+  Status r = at(s, p.state, sd, sdd);
+  if (!r) return {{}, r};
+  p.theta = p.state.theta;
+  p.q = p.state.q;
+  PlanState<Scalar> d1 = p.state, d2 = p.state;
+  Scalar sd1 = sd, sdd1 = sdd, sd2 = sd, sdd2 = sdd;
+  using std::cbrt;
+  const Scalar eps = std::numeric_limits<Scalar>::epsilon();
+  const Scalar e1 = quintic ? (Scalar(1e-12) > Scalar(16) * eps ? Scalar(1e-12) : Scalar(16) * eps) : Scalar(0);
+  const Scalar e2 = quintic ? (Scalar(1e-6) > Scalar(100) * cbrt(eps * eps) ? Scalar(1e-6) : Scalar(100) * cbrt(eps * eps))
+                            : Scalar(0);
+  if (inside(e1) != s && !(r = at(inside(e1), d1, sd1, sdd1))) return {{}, r};
+  if (inside(e2) != s && !(r = at(inside(e2), d2, sd2, sdd2))) return {{}, r};
+  p.theta_s = d1.theta_dot / sd1;
+  const Vector3<Scalar> theta_s2 = d2.theta_dot / sd2;
+  p.theta_ss = (d2.theta_ddot - theta_s2 * sdd2) / (sd2 * sd2);
+  p.q_s = relative_angles(p.theta_s);
+  p.q_ss = relative_angles(p.theta_ss);
+  return make_result(p);
+}
+
+constexpr int kPeakCandidates = 8;
+/// Uniform samples of the peak search (minimum_duration, joint ranges, the smoothed law's stretch).
+constexpr int kPeakSamples = 2001;
+
+template <class Scalar, int M>
+struct Peaks {
+  Scalar value[M];
+  Scalar arg[M];
+};
+
+// Maximum of each of M signals f(x) -> v[M] on [a, b]: n uniform samples, then every sampled local maximum
+// within 1 % of the largest (at most kPeakCandidates per signal) refined by golden-section search on its two
+// neighbouring sample intervals down to rounding. f(x, v) returns false on failure. No heap.
+template <int M, class Scalar, class F>
+bool refined_peaks(F&& f, Scalar a, Scalar b, int n, Peaks<Scalar, M>& out) {
+  using std::isfinite;
+  struct Cand {
+    Scalar v;
+    int i;
+  };
+  Cand cand[M][kPeakCandidates];
+  int nc[M] = {};
+  if (n < 3) n = 3;
+  auto x_of = [&](int i) { return i >= n - 1 ? b : a + (b - a) * Scalar(i) / Scalar(n - 1); };
+  auto push = [&](int m, Scalar v, int i) {  // keep the kPeakCandidates largest, sorted largest first
+    int k = nc[m];
+    if (k == kPeakCandidates) {
+      if (!(v > cand[m][k - 1].v)) return;
+      --k;
+    } else {
+      ++nc[m];
+    }
+    cand[m][k] = Cand{v, i};
+    for (; k > 0 && cand[m][k].v > cand[m][k - 1].v; --k) {
+      const Cand t = cand[m][k];
+      cand[m][k] = cand[m][k - 1];
+      cand[m][k - 1] = t;
+    }
+  };
+  Scalar v0[M], v1[M], v2[M];
+  for (int i = 0; i < n; ++i) {
+    if (!f(x_of(i), v2)) return false;
+    for (int m = 0; m < M; ++m) {
+      if (!isfinite(v2[m])) return false;
+      if (i == 1 && v1[m] >= v2[m]) push(m, v1[m], 0);
+      if (i >= 2 && v1[m] >= v0[m] && v1[m] >= v2[m]) push(m, v1[m], i - 1);
+      if (i == n - 1 && v2[m] >= v1[m]) push(m, v2[m], n - 1);
+      v0[m] = v1[m];
+      v1[m] = v2[m];
+    }
+  }
+  const Scalar g = Scalar(0.6180339887498949);
+  for (int m = 0; m < M; ++m) {
+    out.value[m] = cand[m][0].v;
+    out.arg[m] = x_of(cand[m][0].i);
+    const Scalar keep = cand[m][0].v - Scalar(0.01) * (cand[m][0].v < Scalar(0) ? -cand[m][0].v : cand[m][0].v);
+    for (int c = 0; c < nc[m]; ++c) {
+      if (cand[m][c].v < keep) break;
+      Scalar lo = x_of(cand[m][c].i > 0 ? cand[m][c].i - 1 : 0), hi = x_of(cand[m][c].i < n - 1 ? cand[m][c].i + 1 : n - 1);
+      Scalar v[M];
+      auto fm = [&](Scalar x, Scalar& y) {
+        if (!f(x, v) || !isfinite(v[m])) return false;
+        y = v[m];
+        if (y > out.value[m]) {
+          out.value[m] = y;
+          out.arg[m] = x;
+        }
+        return true;
+      };
+      Scalar xc = hi - g * (hi - lo), xd = lo + g * (hi - lo), fc, fd;
+      if (!fm(xc, fc) || !fm(xd, fd)) return false;
+      const Scalar tol = Scalar(4) * std::numeric_limits<Scalar>::epsilon() * (b - a);
+      for (int it = 0; it < 120 && hi - lo > tol; ++it) {
+        if (fc >= fd) {
+          hi = xd;
+          xd = xc;
+          fd = fc;
+          xc = hi - g * (hi - lo);
+          if (!fm(xc, fc)) return false;
+        } else {
+          lo = xc;
+          xc = xd;
+          fc = fd;
+          xd = lo + g * (hi - lo);
+          if (!fm(xd, fd)) return false;
+        }
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace detail
+
+/// Joint-angle ranges along the plan's path: q1(s), q2(s) from kPeakSamples = 2001 uniform samples of s in
+/// [0, 1] (s = (w - w_in) / (w_fin - w_in) for the analytic planners, t / T for the numeric one), each
+/// sampled extreme within 1 % refined by golden section to rounding. On JointRangeViolated, *where (if
+/// given) receives the worst excess: the joint, s, the plan's time there, q_j and the bound.
+template <class PlanT>
+Status check_joint_ranges(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim,
+                          RangeViolation<plan_scalar_t<PlanT>>* where = nullptr) {
+  using Scalar = plan_scalar_t<PlanT>;
+  if (!lim.has_range(0) && !lim.has_range(1)) return Status::success();
+  Status fail = Status::success();
+  auto f = [&](Scalar s, Scalar (&v)[4]) {
+    const auto st = evaluate(pl, detail::path_time(pl, s));
+    if (!st) {
+      fail = st.status;
+      return false;
+    }
+    v[0] = st.value.q(0);
+    v[1] = -st.value.q(0);
+    v[2] = st.value.q(1);
+    v[3] = -st.value.q(1);
+    return true;
+  };
+  detail::Peaks<Scalar, 4> pk;
+  if (!detail::refined_peaks<4>(f, Scalar(0), Scalar(1), detail::kPeakSamples, pk))
+    return fail.ok() ? Status::error(ErrorCode::AngleNotFinite, "the plan's joint angles are not finite") : fail;
+  int worst = -1;
+  Scalar excess = 0;
+  for (int j = 0; j < 2; ++j) {
+    const Scalar up = pk.value[2 * j] - lim.q_hi(j), down = lim.q_lo(j) + pk.value[2 * j + 1];
+    if (up > excess) { excess = up; worst = 2 * j; }
+    if (down > excess) { excess = down; worst = 2 * j + 1; }
+  }
+  if (worst < 0) return Status::success();
+  const int j = worst / 2;
+  if (where) {
+    where->joint = j;
+    where->above = worst % 2 == 0;
+    where->s = pk.arg[worst];
+    where->t = detail::path_time(pl, where->s);
+    where->value = where->above ? pk.value[worst] : -pk.value[worst];
+    where->bound = where->above ? lim.q_hi(j) : lim.q_lo(j);
+  }
+  static const char* const msg[2] = {
+      "the path leaves the range of joint 1 (q1 = theta1 - theta0): joint ranges are a property of the path, no timing "
+      "can meet them; choose another shape (b4, degree) or goal",
+      "the path leaves the range of joint 2 (q2 = theta2 - theta1): joint ranges are a property of the path, no timing "
+      "can meet them; choose another shape (b4, degree) or goal"};
+  return Status::error(ErrorCode::JointRangeViolated, msg[j]);
+}
+
+/// The shortest quintic timing of a plan's path under Limits (minimum_duration()).
+template <class PlanT>
+struct MinimumDuration {
+  using Scalar = plan_scalar_t<PlanT>;
+  Scalar T = 0;                 ///< shortest duration, s
+  ActiveBound active{};         ///< the bound that sets T (reached once, at t_active)
+  Scalar t_active = 0;          ///< time of that peak in `plan`, s
+  Vector2<Scalar> usage_tau = Vector2<Scalar>::Zero();   ///< peak |tau_j| / tau_max(j) at T (<= 1)
+  Vector2<Scalar> usage_rate = Vector2<Scalar>::Zero();  ///< peak |q_dot_j| / q_dot_max(j) at T
+  Vector2<Scalar> usage_acc = Vector2<Scalar>::Zero();   ///< peak |q_ddot_j| / q_ddot_max(j) at T (0: no bound)
+  PlanT plan{};                 ///< the same path with duration T
+};
+
+/// The shortest T for which the plan's path with the quintic law of Eq. 17a (or s = t / T for the numeric
+/// planner) respects every bound, in closed form from the scaling laws: with P the peaks at the plan's own
+/// T0 (rates P_r, accelerations P_a, torques P_tau of Eq. 1), T = max_j(P_r T0 / q_dot_max,
+/// T0 sqrt(P_a / q_ddot_max), T0 sqrt(P_tau / tau_max)). The peaks come from 2001 uniform samples in time,
+/// each sampled local maximum within 1 % refined by golden section to rounding (relative accuracy of T about
+/// 1e-15 for smooth peaks). Joint ranges are checked first (check_joint_ranges(); *where receives the
+/// violation). Errors: LimitsInvalid, JointRangeViolated, DurationInvalid (T outside [1e-6, 1e9] s), or the
+/// plan's own evaluation errors.
+template <class PlanT>
+Result<MinimumDuration<PlanT>> minimum_duration(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim,
+                                                RangeViolation<plan_scalar_t<PlanT>>* where = nullptr) {
+  using Scalar = plan_scalar_t<PlanT>;
+  using Out = MinimumDuration<PlanT>;
+  using std::sqrt;
+  const Status lv = lim.validate();
+  if (!lv) return {{}, lv};
+  const Status rv = check_joint_ranges(pl, lim, where);
+  if (!rv) return {{}, rv};
+  const Scalar T0 = pl.T;
+  Status fail = Status::success();
+  // Peaks scaled to T = 1: rates * T0, accelerations and torques * T0^2.
+  auto f = [&](Scalar t, Scalar (&v)[6]) {
+    const auto st = evaluate(pl, t);
+    if (!st) {
+      fail = st.status;
+      return false;
+    }
+    using std::fabs;
+    for (int j = 0; j < 2; ++j) {
+      v[j] = fabs(st.value.tau(j)) * T0 * T0;
+      v[2 + j] = fabs(st.value.q_dot(j)) * T0;
+      v[4 + j] = fabs(st.value.q_ddot(j)) * T0 * T0;
+    }
+    return true;
+  };
+  detail::Peaks<Scalar, 6> pk;
+  if (!detail::refined_peaks<6>(f, Scalar(0), T0, detail::kPeakSamples, pk))
+    return fail.ok() ? make_error<Out>(ErrorCode::AngleNotFinite, "the plan's rates or torques are not finite")
+                     : Result<Out>{{}, fail};
+  Out out;
+  Scalar need[6];
+  for (int j = 0; j < 2; ++j) {
+    need[j] = sqrt(pk.value[j] / lim.tau_max(j));                                              // torque ~ 1/T^2
+    need[2 + j] = pk.value[2 + j] / lim.q_dot_max(j);                                          // rate ~ 1/T
+    need[4 + j] = lim.has_q_ddot_bound(j) ? sqrt(pk.value[4 + j] / lim.q_ddot_max(j)) : Scalar(0);  // ~ 1/T^2
+  }
+  int best = 0;
+  for (int i = 1; i < 6; ++i)
+    if (need[i] > need[best]) best = i;
+  const Scalar T = need[best];
+  if (!(T >= Scalar(kMinDuration) && T <= Scalar(kMaxDuration)))
+    return make_error<Out>(ErrorCode::DurationInvalid,
+                           "the shortest duration under these limits is outside the supported [1e-6, 1e9] s");
+  static const BoundKind kinds[3] = {BoundKind::Torque, BoundKind::Rate, BoundKind::Acceleration};
+  out.T = T;
+  out.active = ActiveBound{kinds[best / 2], best % 2};
+  out.t_active = pk.arg[best] * (T / T0);
+  for (int j = 0; j < 2; ++j) {
+    out.usage_tau(j) = pk.value[j] / (T * T) / lim.tau_max(j);
+    out.usage_rate(j) = pk.value[2 + j] / T / lim.q_dot_max(j);
+    out.usage_acc(j) = lim.has_q_ddot_bound(j) ? pk.value[4 + j] / (T * T) / lim.q_ddot_max(j) : Scalar(0);
+  }
+  out.plan = pl;  // the path does not depend on T: only the timing changes
+  out.plan.T = T;
+  return make_result(out);
+}
+
+}  // namespace ffplan
