@@ -16,9 +16,10 @@
 
 #include "ffplan/dynamics.hpp"
 #include "ffplan/general_planner.hpp"
+#include "ffplan/path.hpp"
 #include "ffplan/planner.hpp"
-#include "ffplan/polynomial.hpp"
 #include "ffplan/status.hpp"
+#include "ffplan/timing.hpp"
 
 namespace ffplan {
 
@@ -41,8 +42,8 @@ struct Limits {
   bool has_q_ddot_bound(int j) const { return q_ddot_max(j) < inf(); }
   bool has_range(int j) const { return q_lo(j) > -inf() || q_hi(j) < inf(); }
 
-  /// Checks every field; the first failure names the field. If bad is given, it receives the
-  /// offending value (for messages that quote it).
+  /// Checks every field; the first failure names the field (Status::index: the joint, 0 or 1). If bad is
+  /// given, it receives the offending value (for messages that quote it).
   Status validate(Scalar* bad = nullptr) const;
 };
 
@@ -65,7 +66,7 @@ Status Limits<Scalar>::validate(Scalar* bad) const {
   using std::isnan;
   auto fail = [&](int msg, Scalar value) {
     if (bad) *bad = value;
-    return Status::error(ErrorCode::LimitsInvalid, detail::kLimitsMessages[msg]);
+    return Status::error(ErrorCode::LimitsInvalid, detail::kLimitsMessages[msg], msg % 2);
   };
   for (int j = 0; j < 2; ++j)
     if (!isfinite(tau_max(j)) || !(tau_max(j) > Scalar(0))) return fail(j, tau_max(j));
@@ -134,82 +135,24 @@ Scalar quintic_inverse(Scalar s) {
   return x;
 }
 
-// Whether the plan's timing is the quintic of Eq. 17a in s (analytic planners) or s = t / T (numeric planner).
-template <class Scalar>
-bool timing_is_quintic(const Plan<Scalar>&) {
-  return true;
-}
-template <class Scalar>
-bool timing_is_quintic(const GeneralPlan<Scalar>& pl) {
-  return pl.method != PlanMethod::Numeric;
-}
-
-/// The plan's own time at path parameter s.
+/// The plan's own time at path parameter s (the inverse of its timing law).
 template <class PlanT>
 plan_scalar_t<PlanT> path_time(const PlanT& pl, plan_scalar_t<PlanT> s) {
   using Scalar = plan_scalar_t<PlanT>;
   if (s < Scalar(0)) s = Scalar(0);
   if (s > Scalar(1)) s = Scalar(1);
-  return pl.T * (timing_is_quintic(pl) ? quintic_inverse(s) : s);
+  return pl.T * (pl.timing().kind == TimingKind::Quintic ? quintic_inverse(s) : s);
 }
 
-/// A point of the geometric path: angles and their first two derivatives in s, and the plan's state there.
+// evaluate_path() of either plan kind as a Result (the CM path cannot fail once made).
 template <class Scalar>
-struct LimitsPathPoint {
-  Vector3<Scalar> theta, theta_s, theta_ss;  ///< absolute angles
-  Vector2<Scalar> q, q_s, q_ss;              ///< relative joint angles
-  PlanState<Scalar> state;                   ///< the base plan's state at the same point (u, v, w, h)
-};
-
-// Adapter until evaluate_path() is on main: path derivatives from evaluate() by the chain rule,
-// theta_dot = theta_s s_dot, theta_ddot = theta_ss s_dot^2 + theta_s s_ddot. The quintic's s_dot vanishes at
-// the ends: theta_s is taken 1e-12 (float: 16 eps) inside the path there, and theta_ss (whose chain-rule
-// division by s_dot^2 loses digits as eps / s) at least 1e-6 (float: 100 eps^(2/3)) inside.
-template <class PlanT>
-Result<LimitsPathPoint<plan_scalar_t<PlanT>>> path_point(const PlanT& pl, plan_scalar_t<PlanT> s) {
-  using Scalar = plan_scalar_t<PlanT>;
-  using Out = LimitsPathPoint<Scalar>;
-  if (s < Scalar(0)) s = Scalar(0);
-  if (s > Scalar(1)) s = Scalar(1);
-  const bool quintic = timing_is_quintic(pl);
-  // State at s; s_dot and s_ddot of the plan's own timing there.
-  auto at = [&](Scalar sx, PlanState<Scalar>& st, Scalar& sd, Scalar& sdd) -> Status {
-    const Scalar tau = quintic ? quintic_inverse(sx) : sx;
-    const auto e = evaluate(pl, tau * pl.T);
-    if (!e) return e.status;
-    st = e.value;
-    sd = Scalar(1) / pl.T;
-    sdd = 0;
-    if (quintic) {
-      Scalar q5[4];
-      QuinticTiming<Scalar>::eval(tau, q5);
-      sd = q5[1] / pl.T;
-      sdd = q5[2] / (pl.T * pl.T);
-    }
-    return Status::success();
-  };
-  auto inside = [&](Scalar e) { return s < e ? e : (s > Scalar(1) - e ? Scalar(1) - e : s); };
-  Out p;
-  Scalar sd, sdd;
-  Status r = at(s, p.state, sd, sdd);
-  if (!r) return {{}, r};
-  p.theta = p.state.theta;
-  p.q = p.state.q;
-  PlanState<Scalar> d1 = p.state, d2 = p.state;
-  Scalar sd1 = sd, sdd1 = sdd, sd2 = sd, sdd2 = sdd;
-  using std::cbrt;
-  const Scalar eps = std::numeric_limits<Scalar>::epsilon();
-  const Scalar e1 = quintic ? (Scalar(1e-12) > Scalar(16) * eps ? Scalar(1e-12) : Scalar(16) * eps) : Scalar(0);
-  const Scalar e2 = quintic ? (Scalar(1e-6) > Scalar(100) * cbrt(eps * eps) ? Scalar(1e-6) : Scalar(100) * cbrt(eps * eps))
-                            : Scalar(0);
-  if (inside(e1) != s && !(r = at(inside(e1), d1, sd1, sdd1))) return {{}, r};
-  if (inside(e2) != s && !(r = at(inside(e2), d2, sd2, sdd2))) return {{}, r};
-  p.theta_s = d1.theta_dot / sd1;
-  const Vector3<Scalar> theta_s2 = d2.theta_dot / sd2;
-  p.theta_ss = (d2.theta_ddot - theta_s2 * sdd2) / (sd2 * sd2);
-  p.q_s = relative_angles(p.theta_s);
-  p.q_ss = relative_angles(p.theta_ss);
-  return make_result(p);
+Result<PathPoint<Scalar>> path_at(const Plan<Scalar>& pl, Scalar s) {
+  if (!pl.valid) return make_error<PathPoint<Scalar>>(ErrorCode::PlanInvalid, "the plan was not made by a planner");
+  return make_result(evaluate_path(pl, s));
+}
+template <class Scalar>
+Result<PathPoint<Scalar>> path_at(const GeneralPlan<Scalar>& pl, Scalar s) {
+  return evaluate_path(pl, s);
 }
 
 constexpr int kPeakCandidates = 8;
@@ -317,15 +260,16 @@ Status check_joint_ranges(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& l
   if (!lim.has_range(0) && !lim.has_range(1)) return Status::success();
   Status fail = Status::success();
   auto f = [&](Scalar s, Scalar (&v)[4]) {
-    const auto st = evaluate(pl, detail::path_time(pl, s));
-    if (!st) {
-      fail = st.status;
+    const auto p = detail::path_at(pl, s);
+    if (!p) {
+      fail = p.status;
       return false;
     }
-    v[0] = st.value.q(0);
-    v[1] = -st.value.q(0);
-    v[2] = st.value.q(1);
-    v[3] = -st.value.q(1);
+    const Vector2<Scalar> q = relative_angles(p.value.theta);
+    v[0] = q(0);
+    v[1] = -q(0);
+    v[2] = q(1);
+    v[3] = -q(1);
     return true;
   };
   detail::Peaks<Scalar, 4> pk;
@@ -353,7 +297,7 @@ Status check_joint_ranges(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& l
       "can meet them; choose another shape (b4, degree) or goal",
       "the path leaves the range of joint 2 (q2 = theta2 - theta1): joint ranges are a property of the path, no timing "
       "can meet them; choose another shape (b4, degree) or goal"};
-  return Status::error(ErrorCode::JointRangeViolated, msg[j]);
+  return Status::error(ErrorCode::JointRangeViolated, msg[j], j);
 }
 
 /// The shortest quintic timing of a plan's path under Limits (minimum_duration()).
@@ -384,9 +328,9 @@ Result<MinimumDuration<PlanT>> minimum_duration(const PlanT& pl, const Limits<pl
   using Out = MinimumDuration<PlanT>;
   using std::sqrt;
   const Status lv = lim.validate();
-  if (!lv) return {{}, lv};
+  if (!lv) return forward_error<Out>(lv);
   const Status rv = check_joint_ranges(pl, lim, where);
-  if (!rv) return {{}, rv};
+  if (!rv) return forward_error<Out>(rv);
   const Scalar T0 = pl.T;
   Status fail = Status::success();
   // Peaks scaled to T = 1: rates * T0, accelerations and torques * T0^2.
@@ -407,7 +351,7 @@ Result<MinimumDuration<PlanT>> minimum_duration(const PlanT& pl, const Limits<pl
   detail::Peaks<Scalar, 6> pk;
   if (!detail::refined_peaks<6>(f, Scalar(0), T0, detail::kPeakSamples, pk))
     return fail.ok() ? make_error<Out>(ErrorCode::AngleNotFinite, "the plan's rates or torques are not finite")
-                     : Result<Out>{{}, fail};
+                     : forward_error<Out>(fail);
   Out out;
   Scalar need[6];
   for (int j = 0; j < 2; ++j) {

@@ -17,7 +17,9 @@
 
 #include "ffplan/dynamics.hpp"
 #include "ffplan/limits.hpp"
+#include "ffplan/path.hpp"
 #include "ffplan/status.hpp"
+#include "ffplan/timing.hpp"
 
 namespace ffplan {
 
@@ -40,20 +42,16 @@ constexpr const char* to_string(TimingMethod m) {
   return "unknown";
 }
 
-/// Path parameter and its first two time derivatives at one time.
+/// A tabulated time law s(t) on [0, T] (TimeOptimal, Smooth) or the quintic of duration T (Quintic).
+/// TimeOptimal: on the knots s[0] = 0 < s[1] < ... < s[n-1] = 1 the raw law has s_dot = s_d[i] at raw time
+/// t[i] and the constant s_ddot = s_dd[i] on interval i (so s_dot^2 is linear in s there); the law is the raw
+/// one stretched in time: s(t) = s_raw(t / stretch). Smooth: s(t) = (1/w) int_{tau - w}^{tau} s_raw,
+/// tau = t / stretch.
 template <class Scalar>
-struct LawPoint {
-  Scalar s = 0, s_d = 0, s_dd = 0;
-};
-
-/// A time law s(t) on [0, T]. TimeOptimal: on the knots s[i] = i / (n - 1) the raw law has s_dot = s_d[i]
-/// at raw time t[i] and the constant s_ddot = s_dd[i] on interval i; the law is the raw one stretched by
-/// `stretch` (s(t) = s_raw(t / stretch)). Smooth: s(t) = (1/w) int_{tau - w}^{tau} s_raw, tau = t / stretch.
-template <class Scalar>
-struct TimeLaw {
+struct RetimingLaw {
   TimingMethod method = TimingMethod::Quintic;
   int n = 0;                           ///< knots of the raw law (0 for Quintic)
-  Scalar s[kMaxToppKnots];             ///< knot grid, uniform on [0, 1]
+  Scalar s[kMaxToppKnots];             ///< the knots in s (path_grid())
   Scalar s_d[kMaxToppKnots];           ///< s_dot of the raw law at the knots
   Scalar t[kMaxToppKnots];             ///< raw time at the knots, t[0] = 0
   Scalar s_dd[kMaxToppKnots];          ///< constant s_ddot of the raw law on interval i (n - 1 used)
@@ -73,7 +71,7 @@ template <class PlanT>
 struct RetimedPlan {
   using Scalar = plan_scalar_t<PlanT>;
   PlanT base{};                          ///< the path (Quintic: the plan with T = law.T)
-  TimeLaw<Scalar> law{};
+  RetimingLaw<Scalar> law{};
   SystemParams<Scalar> params{};         ///< base.params (for verify_attitude and simulate)
   Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();
   Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();
@@ -94,7 +92,7 @@ namespace detail {
 
 // Raw law (piecewise-constant s_ddot), extended by rest before 0 and after t_raw.
 template <class Scalar>
-int law_interval(const TimeLaw<Scalar>& L, Scalar tau) {
+int law_interval(const RetimingLaw<Scalar>& L, Scalar tau) {
   int lo = 0, hi = L.n - 1;  // t[lo] <= tau < t[hi]
   while (hi - lo > 1) {
     const int mid = (lo + hi) / 2;
@@ -104,8 +102,8 @@ int law_interval(const TimeLaw<Scalar>& L, Scalar tau) {
 }
 
 template <class Scalar>
-LawPoint<Scalar> raw_at(const TimeLaw<Scalar>& L, Scalar tau) {
-  LawPoint<Scalar> p;
+TimingPoint<Scalar> raw_at(const RetimingLaw<Scalar>& L, Scalar tau) {
+  TimingPoint<Scalar> p;
   if (!(tau > Scalar(0))) return p;
   if (!(tau < L.t_raw)) {
     p.s = Scalar(1);
@@ -114,15 +112,15 @@ LawPoint<Scalar> raw_at(const TimeLaw<Scalar>& L, Scalar tau) {
   const int i = law_interval(L, tau);
   const Scalar dt = tau - L.t[i], u = L.s_dd[i];
   p.s = L.s[i] + dt * (L.s_d[i] + Scalar(0.5) * u * dt);
-  p.s_d = L.s_d[i] + u * dt;
-  p.s_dd = u;
+  p.s_t = L.s_d[i] + u * dt;
+  p.s_tt = u;
   if (p.s > Scalar(1)) p.s = Scalar(1);
   return p;
 }
 
 // int_0^tau s_raw (the raw law extended by s = 0 before 0 and s = 1 after t_raw).
 template <class Scalar>
-Scalar raw_integral(const TimeLaw<Scalar>& L, Scalar tau) {
+Scalar raw_integral(const RetimingLaw<Scalar>& L, Scalar tau) {
   if (!(tau > Scalar(0))) return Scalar(0);
   if (!(tau < L.t_raw)) return L.S1[L.n - 1] + (tau - L.t_raw);
   const int i = law_interval(L, tau);
@@ -133,13 +131,13 @@ Scalar raw_integral(const TimeLaw<Scalar>& L, Scalar tau) {
 // The smoothed law before the stretch: s_f(tau) = (S(tau) - S(tau - w)) / w; its derivatives are
 // differences of the raw law: s_f' = (s(tau) - s(tau - w)) / w, s_f'' = (s_dot(tau) - s_dot(tau - w)) / w.
 template <class Scalar>
-LawPoint<Scalar> smooth_at(const TimeLaw<Scalar>& L, Scalar tau) {
+TimingPoint<Scalar> smooth_at(const RetimingLaw<Scalar>& L, Scalar tau) {
   const Scalar w = L.window;
-  const LawPoint<Scalar> p1 = raw_at(L, tau), p0 = raw_at(L, tau - w);
-  LawPoint<Scalar> p;
+  const TimingPoint<Scalar> p1 = raw_at(L, tau), p0 = raw_at(L, tau - w);
+  TimingPoint<Scalar> p;
   p.s = (raw_integral(L, tau) - raw_integral(L, tau - w)) / w;
-  p.s_d = (p1.s - p0.s) / w;
-  p.s_dd = (p1.s_d - p0.s_d) / w;
+  p.s_t = (p1.s - p0.s) / w;
+  p.s_tt = (p1.s_t - p0.s_t) / w;
   if (p.s < Scalar(0)) p.s = Scalar(0);
   if (p.s > Scalar(1)) p.s = Scalar(1);
   return p;
@@ -149,28 +147,24 @@ LawPoint<Scalar> smooth_at(const TimeLaw<Scalar>& L, Scalar tau) {
 
 /// s, s_dot, s_ddot of the law at time t (clamped to [0, T]: at rest before and after).
 template <class Scalar>
-LawPoint<Scalar> law_at(const TimeLaw<Scalar>& L, Scalar t) {
-  LawPoint<Scalar> p;
+TimingPoint<Scalar> law_at(const RetimingLaw<Scalar>& L, Scalar t) {
+  TimingPoint<Scalar> p;
   if (!(t > Scalar(0))) return p;
   if (!(t < L.T)) {
     p.s = Scalar(1);
     return p;
   }
-  if (L.method == TimingMethod::Quintic) {  // Eq. 17a
-    Scalar d[4];
-    QuinticTiming<Scalar>::eval(t / L.T, d);
-    return LawPoint<Scalar>{d[0], d[1] / L.T, d[2] / (L.T * L.T)};
-  }
+  if (L.method == TimingMethod::Quintic) return TimingLaw<Scalar>{TimingKind::Quintic, L.T}.at(t);  // Eq. 17a
   const Scalar k = L.stretch, tau = t / k;
   p = L.method == TimingMethod::Smooth ? detail::smooth_at(L, tau) : detail::raw_at(L, tau);
-  p.s_d /= k;
-  p.s_dd /= k * k;
+  p.s_t /= k;
+  p.s_tt /= k * k;
   return p;
 }
 
 /// The inverse of the law: the time at which it reaches path parameter s in [0, 1].
 template <class Scalar>
-Scalar time_at(const TimeLaw<Scalar>& L, Scalar s) {
+Scalar time_at(const RetimingLaw<Scalar>& L, Scalar s) {
   using std::sqrt;
   if (!(s > Scalar(0))) return Scalar(0);
   if (!(s < Scalar(1))) return L.T;
@@ -205,21 +199,10 @@ Result<PlanState<plan_scalar_t<PlanT>>> evaluate(const RetimedPlan<PlanT>& r, pl
   using std::isfinite;
   if (!isfinite(t)) return make_error<PlanState<Scalar>>(ErrorCode::TimeNotFinite, "time t must be finite");
   if (r.law.method == TimingMethod::Quintic) return evaluate(r.base, t);
-  const LawPoint<Scalar> lp = law_at(r.law, t);
-  const auto pp = detail::path_point(r.base, lp.s);
-  if (!pp) return {{}, pp.status};
-  const auto& p = pp.value;
-  PlanState<Scalar> st = p.state;
-  st.t = t;
-  const Scalar x = lp.s_d * lp.s_d;
-  st.theta = p.theta;
-  st.theta_dot = p.theta_s * lp.s_d;
-  st.theta_ddot = p.theta_ss * x + p.theta_s * lp.s_dd;
-  st.q = p.q;
-  st.q_dot = p.q_s * lp.s_d;
-  st.q_ddot = p.q_ss * x + p.q_s * lp.s_dd;
-  st.tau = joint_torques(inertia_constants(r.params), st.q, st.q_dot, st.q_ddot);  // Eq. 1
-  return make_result(st);
+  const TimingPoint<Scalar> tp = law_at(r.law, t);
+  const auto p = detail::path_at(r.base, tp.s);
+  if (!p) return forward_error<PlanState<Scalar>>(p.status);
+  return make_result(state_from(r.base.k, p.value, tp, t));  // chain rule and Eq. 1
 }
 
 namespace detail {
@@ -313,7 +296,7 @@ Status path_grid(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim, int n
             const Scalar tk = (Scalar(k - 1) + z) / Scalar(m);
             Scalar q5[4];
             QuinticTiming<Scalar>::eval(tk, q5);
-            s[next++] = timing_is_quintic(pl) ? q5[0] : tk;
+            s[next++] = pl.timing().kind == TimingKind::Quintic ? q5[0] : tk;
           }
         }
       }
@@ -328,7 +311,7 @@ Status path_grid(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim, int n
   s[n - 1] = 1;
   for (int i = 1; i < n; ++i)
     if (!(s[i] > s[i - 1]))
-      return Status::error(ErrorCode::TimingOptionInvalid, "too many knots for this path: two knots coincide in s");
+      return Status::error(ErrorCode::OptionInvalid, "too many knots for this path: two knots coincide in s");
   return Status::success();
 }
 
@@ -415,7 +398,7 @@ Status retime_quintic(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim, 
 /// between knots each bounded quantity is evaluated at 3 more points and the peak of its quartic
 /// interpolant (accurate to O(delta^5)) is taken; the law is then stretched in time so that the largest of
 /// these peaks meets its bound exactly (stretch - 1 is the price of the grid; 2e-4 on the paper's example).
-/// Per interval: the bound nearest its limit (usage = peak / bound). Errors: LimitsInvalid, TimingOptionInvalid, JointRangeViolated (*where), RetimingStalled,
+/// Per interval: the bound nearest its limit (usage = peak / bound). Errors: LimitsInvalid, OptionInvalid, JointRangeViolated (*where), RetimingStalled,
 /// or the path's evaluation errors.
 template <class PlanT>
 Status retime_time_optimal(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim,
@@ -426,7 +409,7 @@ Status retime_time_optimal(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& 
   const Status lv = lim.validate();
   if (!lv) return lv;
   if (n_knots < 2 || n_knots > kMaxToppKnots)
-    return Status::error(ErrorCode::TimingOptionInvalid, "the number of knots must be in [2, 1001]");
+    return Status::error(ErrorCode::OptionInvalid, "the number of knots must be in [2, 1001]");
   const Status rv = check_joint_ranges(pl, lim, where);
   if (!rv) return rv;
   const int n = n_knots;
@@ -436,13 +419,13 @@ Status retime_time_optimal(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& 
     Vector2<Scalar> a, b, q_s, q_ss;
   };
   auto along = [&](Scalar s, Along& o) -> Status {
-    const auto pp = detail::path_point(pl, s);
+    const auto pp = detail::path_at(pl, s);
     if (!pp) return pp.status;
-    const ReducedInertia<Scalar> ri = reduced_inertia_with_derivatives(K, pp.value.q);
-    o.a = ri.H * pp.value.q_s;
-    o.b = ri.H * pp.value.q_ss + coriolis(ri, pp.value.q_s) * pp.value.q_s;
-    o.q_s = pp.value.q_s;
-    o.q_ss = pp.value.q_ss;
+    const ReducedInertia<Scalar> ri = reduced_inertia_with_derivatives(K, relative_angles(pp.value.theta));
+    o.q_s = relative_angles(pp.value.theta_s);
+    o.q_ss = relative_angles(pp.value.theta_ss);
+    o.a = ri.H * o.q_s;
+    o.b = ri.H * o.q_ss + coriolis(ri, o.q_s) * o.q_s;
     return Status::success();
   };
   const Status gs = detail::path_grid(pl, lim, n, ws.s);
@@ -471,7 +454,7 @@ Status retime_time_optimal(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& 
     ws.x[i + 1] = xn;
   }
   detail::copy_plan_fields(pl, out);
-  TimeLaw<Scalar>& L = out.law;
+  RetimingLaw<Scalar>& L = out.law;
   L.method = TimingMethod::TimeOptimal;
   L.n = n;
   L.window = 0;
@@ -578,13 +561,13 @@ Status retime_smooth(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim, T
   using std::isfinite;
   using std::sqrt;
   if (!isfinite(window) || !(window >= Scalar(0)))
-    return Status::error(ErrorCode::TimingOptionInvalid, "the smoothing window must be finite and >= 0 s (0: default)");
+    return Status::error(ErrorCode::OptionInvalid, "the smoothing window must be finite and >= 0 s (0: default)");
   const Status st = retime_time_optimal(pl, lim, ws, out, n_knots, where);
   if (!st) return st;
-  TimeLaw<Scalar>& L = out.law;
+  RetimingLaw<Scalar>& L = out.law;
   if (window == Scalar(0)) window = Scalar(kSmoothWindowFraction) * L.t_raw;
   if (!(window <= Scalar(1e3) * L.t_raw))
-    return Status::error(ErrorCode::TimingOptionInvalid,
+    return Status::error(ErrorCode::OptionInvalid,
                          "the smoothing window must be at most 1000 times the time-optimal duration");
   L.method = TimingMethod::Smooth;
   L.window = window;

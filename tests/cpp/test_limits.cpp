@@ -329,10 +329,10 @@ TEST_CASE("time-optimal re-timing: grid refinement and the other time laws", "[l
   CHECK((ffplan::evaluate(g_r2, 3.0).value.tau - ffplan::evaluate(md.plan, 3.0).value.tau).cwiseAbs().maxCoeff() == 0);
   CHECK(ffplan::law_at(g_r2.law, 3.0).s == Approx(10 * std::pow(3.0 / md.T, 3) - 15 * std::pow(3.0 / md.T, 4) + 6 * std::pow(3.0 / md.T, 5)));
   // Options.
-  CHECK(ffplan::retime_time_optimal(pl, L, g_ws, g_r, 1).code == ffplan::ErrorCode::TimingOptionInvalid);
-  CHECK(ffplan::retime_time_optimal(pl, L, g_ws, g_r, ffplan::kMaxToppKnots + 1).code == ffplan::ErrorCode::TimingOptionInvalid);
-  CHECK(ffplan::retime_smooth(pl, L, g_ws, g_r, -1.0).code == ffplan::ErrorCode::TimingOptionInvalid);
-  CHECK(ffplan::retime_smooth(pl, L, g_ws, g_r, std::nan("")).code == ffplan::ErrorCode::TimingOptionInvalid);
+  CHECK(ffplan::retime_time_optimal(pl, L, g_ws, g_r, 1).code == ffplan::ErrorCode::OptionInvalid);
+  CHECK(ffplan::retime_time_optimal(pl, L, g_ws, g_r, ffplan::kMaxToppKnots + 1).code == ffplan::ErrorCode::OptionInvalid);
+  CHECK(ffplan::retime_smooth(pl, L, g_ws, g_r, -1.0).code == ffplan::ErrorCode::OptionInvalid);
+  CHECK(ffplan::retime_smooth(pl, L, g_ws, g_r, std::nan("")).code == ffplan::ErrorCode::OptionInvalid);
   LimitsD bad = L;
   bad.tau_max(0) = 0;
   CHECK(ffplan::retime_time_optimal(pl, bad, g_ws, g_r).code == ffplan::ErrorCode::LimitsInvalid);
@@ -400,7 +400,7 @@ TEST_CASE("float: the time-optimal law of the float plan follows the double one"
   L.q_dot_max << 0.5f, 0.5f;
   REQUIRE(ffplan::retime_time_optimal(pf.value, L, ws, rf, 201).ok());
   REQUIRE(ffplan::retime_time_optimal(paper_plan(), readme_limits(), g_ws, g_r, 201).ok());
-  CHECK(double(rf.T) == Approx(g_r.T).epsilon(2e-2));  // float path derivatives near the ends (adapter)
+  CHECK(double(rf.T) == Approx(g_r.T).epsilon(1e-4));
   const auto mf = ffplan::minimum_duration(pf.value, L);
   REQUIRE(mf.ok());
   CHECK(double(mf.value.T) == Approx(ffplan::minimum_duration(paper_plan(), readme_limits()).value.T).epsilon(1e-4));
