@@ -16,7 +16,7 @@ if(NOT TARGET ffplan::verify)
   message(FATAL_ERROR "the Python module needs ffplan::verify (SUNDIALS CVODE): configure with FFPLAN_BUILD_VERIFY=ON")
 endif()
 
-pybind11_add_module(_core MODULE src/bindings.cpp)
+pybind11_add_module(_core MODULE src/bindings.cpp src/bind_limits.cpp)
 target_link_libraries(_core PRIVATE ffplan::verify)
 target_compile_options(_core PRIVATE -Wall -Wextra)
 

@@ -37,6 +37,8 @@
 #include <ffplan/simulate.hpp>
 #include <ffplan/verify.hpp>
 
+#include "bind_limits.hpp"
+
 namespace py = pybind11;
 using namespace pybind11::literals;
 
@@ -1672,4 +1674,5 @@ PYBIND11_MODULE(_core, m) {
   bind_verify(m);
   bind_reachability(m);
   bind_simulate(m);
+  bind_limits(m);
 }
