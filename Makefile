@@ -10,8 +10,8 @@ PY := $(VENV)/bin/python
 APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ python3 python3-venv python3-dev \
   clang-14 libclang-rt-14-dev
 PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy
-# Test-only, optional: the Pinocchio cross-check is skipped where it cannot be installed.
-PIP_OPTIONAL := pin
+# Test-only, optional: the Pinocchio and toppra cross-checks are skipped where they cannot be installed.
+PIP_OPTIONAL := pin toppra
 
 .PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean
 
@@ -41,8 +41,8 @@ PY_SOURCES := pyproject.toml CMakeLists.txt $(wildcard cmake/*) $(wildcard inclu
 $(VENV)/.deps-stamp: Makefile | deps
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --disable-pip-version-check $(PIP_PACKAGES)
-	$(PY) -m pip install -q --disable-pip-version-check $(PIP_OPTIONAL) || \
-	  echo "note: $(PIP_OPTIONAL) could not be installed; the Pinocchio cross-check will be skipped"
+	for p in $(PIP_OPTIONAL); do $(PY) -m pip install -q --disable-pip-version-check $$p || \
+	  echo "note: $$p could not be installed; its cross-check will be skipped"; done
 	touch $@
 
 $(VENV)/.ffplan-stamp: $(VENV)/.deps-stamp $(PY_SOURCES)
@@ -94,6 +94,7 @@ bench: deps venv
 	cmake --build $(BENCH_BUILD) -j $(JOBS)
 	./$(BENCH_BUILD)/bench/bench_core
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
+	$(PY) bench/bench_limits.py
 
 clean:
 	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out

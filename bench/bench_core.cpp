@@ -9,6 +9,8 @@
 
 #include <Eigen/Dense>
 #include <ffplan/ffplan.hpp>
+#include <ffplan/limits.hpp>
+#include <ffplan/time_optimal.hpp>
 #include <ffplan/verify.hpp>
 
 using namespace ffplan;
@@ -201,5 +203,25 @@ int main() {
   std::snprintf(note, sizeof note, "CVODE %ld steps, %ld rhs, err %.1e; RK4 %d steps, err %.1e", chk.steps, chk.rhs_evals,
                 chk.max_error, nsteps, rk_err);
   row("verify_attitude() CVODE Adams rtol 1e-10", t_cv, "fixed-step RK4, same error or better", t_rk, note);
+
+  // 6. Time-optimal re-timing (TOPP-RA, 1001 knots) of the example's path under |tau| <= 1 N m, |q_dot| <= 0.5
+  //    rad/s, against the closed-form minimum-duration quintic and against the path evaluations it needs
+  //    (knot placement, knots, 3 certification points per interval: 8001 evaluate_path calls).
+  //    toppra on the same path: bench/bench_limits.py.
+  {
+    static ToppWorkspace<double> ws;
+    static RetimedPlan<Plan<double>> out;
+    Limits<double> L;
+    L.tau_max << 1, 1;
+    L.q_dot_max << 0.5, 0.5;
+    const double t_topp = median_time([&] { g_sink = g_sink + (retime_time_optimal(pl, L, ws, out).ok() ? out.T : 0.0); }, 7);
+    const double t_md = median_time([&] { g_sink = g_sink + minimum_duration(pl, L).value.T; }, 7);
+    const double t_path = median_time([&] {
+      for (int i = 0; i < 8001; ++i) g_sink = g_sink + evaluate_path(pl, i / 8000.0).theta(0);
+    }, 7);
+    std::snprintf(note, sizeof note, "T = %.4f s time-optimal, %.4f s quintic", out.T, minimum_duration(pl, L).value.T);
+    row("retime_time_optimal() 1001 knots", t_topp, "minimum_duration() (quintic, closed form)", t_md, note);
+    row("retime_time_optimal() 1001 knots", t_topp, "8001 evaluate_path() calls", t_path);
+  }
   return 0;
 }

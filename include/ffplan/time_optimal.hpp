@@ -78,12 +78,13 @@ struct RetimedPlan {
   Scalar T = 0;                          ///< = law.T
 };
 
-/// Storage of the time-optimal passes for up to kMaxToppKnots knots (about 80 kB; keep it static).
+/// Storage of the time-optimal passes for up to kMaxToppKnots knots (about 110 kB; keep it static).
 template <class Scalar>
 struct ToppWorkspace {
   Scalar a[kMaxToppKnots][2], b[kMaxToppKnots][2];        ///< tau = a u + b x at the knots
   Scalar q_s[kMaxToppKnots][2], q_ss[kMaxToppKnots][2];   ///< path derivatives at the knots
   Scalar s[kMaxToppKnots];   ///< the knots
+  Scalar pilot[4 * (kMaxToppKnots - 1) + 1];  ///< the knot placement's integral (path_grid())
   Scalar hi[kMaxToppKnots];  ///< controllable sets K_i = [0, hi[i]] of x = s_dot^2
   Scalar x[kMaxToppKnots];   ///< the forward pass
 };
@@ -262,51 +263,47 @@ struct Stage {
 // over the base plan (lambda = 0.1), i.e. about uniform in the time a rate-limited traversal takes, with a
 // floor on the density in the plan's own time. (The analytic planners' s = (w - w_in) / dw crowds most of the
 // joint motion into the ends of [0, 1]: on the paper's path |q_s| is 122 at s = 0 and 0.8 at s = 1/2.)
-// sigma is integrated by the trapezoidal rule on 4 (n - 1) uniform times and inverted linearly.
+// sigma is integrated by the trapezoidal rule on kPilot = 4 (n - 1) uniform plan times and inverted linearly.
 template <class PlanT>
-Status path_grid(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim, int n, plan_scalar_t<PlanT>* s) {
+Status path_grid(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim, int n, plan_scalar_t<PlanT>* s,
+                 plan_scalar_t<PlanT>* pilot) {
   using Scalar = plan_scalar_t<PlanT>;
   using std::fabs;
   const int m = 4 * (n - 1);
+  const bool quintic = pl.timing().kind == TimingKind::Quintic;
   const Scalar lambda = Scalar(0.1);
-  Scalar total = 0, prev = 0, cr = 0, ct = 1;  // sigma = cr * (rate integral) + ct * tau
-  // Two sweeps over the same pilot times: the total, then the knots (no storage of the pilot).
-  for (int sweep = 0; sweep < 2; ++sweep) {
-    Scalar acc = 0;
-    int next = 1;
-    s[0] = 0;
-    for (int k = 0; k <= m; ++k) {
-      const Scalar tau = Scalar(k) / Scalar(m);
-      const auto st = evaluate(pl, pl.T * tau);
-      if (!st) return st.status;
-      Scalar f = 0;
-      for (int j = 0; j < 2; ++j) {
-        const Scalar r = fabs(st.value.q_dot(j)) * pl.T / lim.q_dot_max(j);
-        if (r > f) f = r;
-      }
-      if (k > 0) {
-        const Scalar inc = (f + prev) / Scalar(2 * m);
-        const Scalar a0 = acc;
-        acc += inc;
-        if (sweep == 1) {
-          const Scalar d = cr * inc + ct / Scalar(m);  // d sigma on this pilot step
-          const Scalar sig0 = cr * a0 + ct * Scalar(k - 1) / Scalar(m);
-          while (next < n - 1 && Scalar(next) / Scalar(n - 1) <= sig0 + d) {
-            const Scalar z = (Scalar(next) / Scalar(n - 1) - sig0) / d;
-            const Scalar tk = (Scalar(k - 1) + z) / Scalar(m);
-            Scalar q5[4];
-            QuinticTiming<Scalar>::eval(tk, q5);
-            s[next++] = pl.timing().kind == TimingKind::Quintic ? q5[0] : tk;
-          }
-        }
-      }
-      prev = f;
+  // pilot[k] = int_0^{tau_k} max_j |dq_j/dtau| / q_dot_max_j, tau_k = k / m (the plan's normalised time).
+  Scalar prev = 0;
+  for (int k = 0; k <= m; ++k) {
+    const Scalar tau = Scalar(k) / Scalar(m);
+    Scalar q5[4] = {tau, Scalar(1), 0, 0};
+    if (quintic) QuinticTiming<Scalar>::eval(tau, q5);
+    const auto p = path_at(pl, q5[0]);
+    if (!p) return p.status;
+    const Vector2<Scalar> q_tau = relative_angles(p.value.theta_s) * q5[1];
+    Scalar f = 0;
+    for (int j = 0; j < 2; ++j) {
+      const Scalar r = fabs(q_tau(j)) / lim.q_dot_max(j);
+      if (r > f) f = r;
     }
-    total = acc;
-    if (total > Scalar(0)) {
-      cr = (Scalar(1) - lambda) / total;
-      ct = lambda;
-    }  // else no joint motion: uniform in the plan's time
+    pilot[k] = k == 0 ? Scalar(0) : pilot[k - 1] + (f + prev) / Scalar(2 * m);
+    prev = f;
+  }
+  const Scalar total = pilot[m];
+  const Scalar cr = total > Scalar(0) ? (Scalar(1) - lambda) / total : Scalar(0);
+  const Scalar ct = total > Scalar(0) ? lambda : Scalar(1);  // no joint motion: uniform in the plan's time
+  s[0] = 0;
+  int next = 1;
+  for (int k = 1; k <= m && next < n - 1; ++k) {
+    const Scalar sig0 = cr * pilot[k - 1] + ct * Scalar(k - 1) / Scalar(m);
+    const Scalar d = cr * (pilot[k] - pilot[k - 1]) + ct / Scalar(m);  // d sigma on this pilot step
+    while (next < n - 1 && Scalar(next) / Scalar(n - 1) <= sig0 + d) {
+      const Scalar z = (Scalar(next) / Scalar(n - 1) - sig0) / d;
+      const Scalar tk = (Scalar(k - 1) + z) / Scalar(m);
+      Scalar q5[4] = {tk, 0, 0, 0};
+      if (quintic) QuinticTiming<Scalar>::eval(tk, q5);
+      s[next++] = q5[0];
+    }
   }
   s[n - 1] = 1;
   for (int i = 1; i < n; ++i)
@@ -428,7 +425,7 @@ Status retime_time_optimal(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& 
     o.b = ri.H * o.q_ss + coriolis(ri, o.q_s) * o.q_s;
     return Status::success();
   };
-  const Status gs = detail::path_grid(pl, lim, n, ws.s);
+  const Status gs = detail::path_grid(pl, lim, n, ws.s, ws.pilot);
   if (!gs) return gs;
   for (int k = 0; k < n; ++k) {
     Along o;
@@ -512,7 +509,12 @@ Status retime_time_optimal(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& 
           g[e] = kind == 0 ? P.a(j) * u + P.b(j) * x
                            : (kind == 1 ? P.q_s(j) * P.q_s(j) * x : P.q_s(j) * u + P.q_ss(j) * x);
         }
-        const Scalar peak = detail::quartic_peak(g);
+        // The exact peak of the interpolant matters only near the bound (it sets the stretch); elsewhere the
+        // largest of the 5 values is the reported usage.
+        Scalar peak = 0;
+        for (int e = 0; e < 5; ++e) peak = fabs(g[e]) > peak ? fabs(g[e]) : peak;
+        const Scalar cc = kind == 1 ? c * c : c;
+        if (peak > Scalar(0.99) * cc) peak = detail::quartic_peak(g);
         const Scalar r = kind == 1 ? sqrt(peak) / c : peak / c;
         if (r > need[kind]) {
           need[kind] = r;
