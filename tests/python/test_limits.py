@@ -262,3 +262,17 @@ def test_time_optimal_against_toppra(paper_plan, limits, retimed):
     # toppra's own (adaptive) grid: ffplan within the spread of toppra's two discretisations there.
     d_col, d_int = duration(None, colloc), duration(None, interp)
     assert retimed.T <= d_col + abs(d_int - d_col)
+
+
+def test_readme_example_script_writes_its_figure(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "limits_example.py"
+    spec = importlib.util.spec_from_file_location("limits_example", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    laws, lines, png = mod.run(tmp_path)
+    assert png.is_file() and png.stat().st_size > 20000
+    assert laws["time_optimal"].T < laws["smooth"].T < laws["quintic"].T
+    assert any("time_optimal" in line for line in lines)
