@@ -13,7 +13,8 @@ PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypoth
 # Test-only, optional: the Pinocchio and toppra cross-checks are skipped where they cannot be installed.
 PIP_OPTIONAL := pin toppra
 
-.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean
+.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean \
+  dist test-wheel docs
 
 all: build
 
@@ -84,7 +85,32 @@ test-fuzz: deps
 test-python: venv
 	$(PY) -m pytest -q tests/python
 
-test: test-cpp test-asan test-fuzz test-python
+test: test-cpp test-asan test-fuzz test-python test-wheel
+
+# Release artefacts (packaging/dist.sh): dist/ffplan-X.tar.gz (sdist) and a manylinux wheel with CVODE
+# bundled by auditwheel. test-wheel installs that wheel into a fresh venv and runs tests/python against
+# it with the system's SUNDIALS hidden (packaging/test_wheel.sh; root, unshare -m).
+DIST_BUILD ?= $(BUILD)-dist
+$(DIST_BUILD)/.dist-stamp: $(PY_SOURCES) README.md LICENSE $(wildcard licenses/*) packaging/dist.sh | deps
+	JOBS=$(JOBS) packaging/dist.sh $(DIST_BUILD)
+	touch $@
+
+dist: $(DIST_BUILD)/.dist-stamp
+
+test-wheel: dist
+	packaging/test_wheel.sh $(DIST_BUILD)
+
+# API reference (packaging/docs.sh): Doxygen (docs/Doxyfile) and Sphinx (docs/python, on the wheel) into
+# build-docs/, then the index pages and the page of ffplan.plan checked in headless Chromium. Not in
+# make test yet: the Doxygen and Sphinx warnings are not down to zero (FFPLAN_DOCS_STRICT=1 fails on them).
+DOCS_APT := doxygen chromium
+docs: dist
+	@missing=""; for p in $(DOCS_APT); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+	packaging/docs.sh $(BUILD)-docs
 
 # Benchmarks (never part of make test): C++ at -O3 -DNDEBUG, then Python against NumPy / SciPy.
 BENCH_BUILD ?= $(BUILD)-bench
@@ -97,4 +123,4 @@ bench: deps venv
 	$(PY) bench/bench_limits.py
 
 clean:
-	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out
+	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out $(DIST_BUILD) dist $(BUILD)-docs
