@@ -336,9 +336,9 @@ Stage<Scalar> make_stage(const ToppWorkspace<Scalar>& ws, const Limits<Scalar>& 
 }
 
 // max |g| over [0, 1] of the quartic through g(z_m), z_m = m / 4 (exact range of the interpolant, Eq. 32's
-// range_on): the bounded quantities are smooth on an interval, so this is their peak up to O(delta^5).
+// range_on), and where (*z).
 template <class Scalar>
-Scalar quartic_peak(const Scalar (&g)[5]) {
+Scalar quartic_peak(const Scalar (&g)[5], Scalar* z = nullptr) {
   using std::fabs;
   // Newton divided differences on z = 0, 1/4, ..., 1, then the monomial coefficients.
   Scalar d[5] = {g[0], g[1], g[2], g[3], g[4]};
@@ -355,7 +355,9 @@ Scalar quartic_peak(const Scalar (&g)[5]) {
     ++p.n;
   }
   const Range<Scalar> r = range_on(p, Scalar(0), Scalar(1));
-  const Scalar m = fabs(r.min) > fabs(r.max) ? fabs(r.min) : fabs(r.max);
+  const bool lo = fabs(r.min) > fabs(r.max);
+  if (z) *z = lo ? r.arg_min : r.arg_max;
+  const Scalar m = lo ? fabs(r.min) : fabs(r.max);
   return m == m ? m : std::numeric_limits<Scalar>::infinity();
 }
 
@@ -387,15 +389,16 @@ Status retime_quintic(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim, 
 }
 
 /// The time-optimal rest-to-rest law of the plan's path under Limits, by the reachability analysis of
-/// TOPP-RA on n_knots uniform knots of s (2 ... kMaxToppKnots): x = s_dot^2, u = s_ddot, x_{i+1} = x_i +
-/// 2 delta u_i; a backward pass computes the controllable sets K_i = [0, hi_i] (K_{n-1} = {0}: rest at
-/// the end) and a forward greedy pass from x_0 = 0 takes the largest u that keeps x_{i+1} in K_{i+1}; each
-/// stage is a 2-variable LP solved in closed form. The passes enforce the torque and acceleration bounds at
-/// both ends of every interval (TOPP-RA's first-order interpolation) and the rate bounds at the knots;
-/// between knots each bounded quantity is evaluated at 3 more points and the peak of its quartic
-/// interpolant (accurate to O(delta^5)) is taken; the law is then stretched in time so that the largest of
-/// these peaks meets its bound exactly (stretch - 1 is the price of the grid; 2e-4 on the paper's example).
-/// Per interval: the bound nearest its limit (usage = peak / bound). Errors: LimitsInvalid, OptionInvalid, JointRangeViolated (*where), RetimingStalled,
+/// TOPP-RA on n_knots knots of s (2 ... kMaxToppKnots; placed by path_grid()): x = s_dot^2, u = s_ddot,
+/// x_{i+1} = x_i + 2 delta_i u_i; a backward pass computes the controllable sets K_i = [0, hi_i] (K_{n-1} =
+/// {0}: rest at the end) and a forward greedy pass from x_0 = 0 takes the largest u that keeps x_{i+1} in
+/// K_{i+1}; each stage is a 2-variable LP solved in closed form. The passes enforce the torque and
+/// acceleration bounds at both ends of every interval (TOPP-RA's first-order interpolation) and the rate
+/// bounds at the knots; between knots each bounded quantity is evaluated at 3 more points, and near its
+/// bound at the peak of its quartic interpolant as well; the law is then stretched in time so that the
+/// largest of these peaks meets its bound exactly (stretch - 1 is the price of the grid: 4.8e-4 on the
+/// paper's example with 1001 knots). Per interval: the bound nearest its limit (usage = peak / bound).
+/// Errors: LimitsInvalid, OptionInvalid, JointRangeViolated (*where), RetimingStalled,
 /// or the path's evaluation errors.
 template <class PlanT>
 Status retime_time_optimal(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim,
@@ -502,19 +505,32 @@ Status retime_time_optimal(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& 
       for (int j = 0; j < 2; ++j) {
         const Scalar c = kind == 0 ? lim.tau_max(j) : (kind == 1 ? lim.q_dot_max(j) : lim.q_ddot_max(j));
         if (!(c < std::numeric_limits<Scalar>::infinity())) continue;
-        Scalar g[5];
-        for (int e = 0; e < 5; ++e) {
-          const Scalar x = ws.x[i] + (ws.x[i + 1] - ws.x[i]) * Scalar(e) / Scalar(4);
-          const Along& P = pts[e];
-          g[e] = kind == 0 ? P.a(j) * u + P.b(j) * x
+        auto value = [&](const Along& P, Scalar z) {
+          const Scalar x = ws.x[i] + (ws.x[i + 1] - ws.x[i]) * z;
+          return kind == 0 ? P.a(j) * u + P.b(j) * x
                            : (kind == 1 ? P.q_s(j) * P.q_s(j) * x : P.q_s(j) * u + P.q_ss(j) * x);
-        }
-        // The exact peak of the interpolant matters only near the bound (it sets the stretch); elsewhere the
-        // largest of the 5 values is the reported usage.
+        };
+        Scalar g[5];
+        for (int e = 0; e < 5; ++e) g[e] = value(pts[e], Scalar(e) / Scalar(4));
+        // Near the bound (where it sets the stretch): the peak of the quartic interpolant, and the exact value
+        // where that peak is (the interpolant locates the maximum to O(delta^5), so the exact value there is
+        // the maximum to O(delta^10)). Elsewhere the largest of the 5 values is the reported usage.
         Scalar peak = 0;
         for (int e = 0; e < 5; ++e) peak = fabs(g[e]) > peak ? fabs(g[e]) : peak;
         const Scalar cc = kind == 1 ? c * c : c;
-        if (peak > Scalar(0.99) * cc) peak = detail::quartic_peak(g);
+        if (peak > Scalar(0.99) * cc) {
+          Scalar z = 0;
+          const Scalar qp = detail::quartic_peak(g, &z);
+          if (z > Scalar(0) && z < Scalar(1)) {
+            Along P;
+            const Status r = along(L.s[i] + (L.s[i + 1] - L.s[i]) * z, P);
+            if (!r) return r;
+            const Scalar exact = fabs(value(P, z));
+            peak = exact > qp ? exact : qp;
+          } else {
+            peak = qp > peak ? qp : peak;
+          }
+        }
         const Scalar r = kind == 1 ? sqrt(peak) / c : peak / c;
         if (r > need[kind]) {
           need[kind] = r;

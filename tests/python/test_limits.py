@@ -276,3 +276,32 @@ def test_readme_example_script_writes_its_figure(tmp_path):
     assert png.is_file() and png.stat().st_size > 20000
     assert laws["time_optimal"].T < laws["smooth"].T < laws["quintic"].T
     assert any("time_optimal" in line for line in lines)
+
+
+def test_random_limits_and_shapes_every_law_within_bounds(params):
+    """Property: for random limits and b4, every law meets every bound at 1 kHz (first-principles torques),
+    and time-optimal <= smoothed <= quintic."""
+    hyp = pytest.importorskip("hypothesis")
+    from hypothesis import strategies as st
+
+    @hyp.settings(max_examples=10, deadline=None, derandomize=True,
+                  suppress_health_check=[hyp.HealthCheck.function_scoped_fixture])
+    @hyp.given(
+        tau=st.tuples(st.floats(0.3, 3.0), st.floats(0.3, 3.0)),
+        rate=st.tuples(st.floats(0.2, 1.5), st.floats(0.2, 1.5)),
+        acc=st.one_of(st.none(), st.tuples(st.floats(0.05, 2.0), st.floats(0.05, 2.0))),
+        b4=st.sampled_from([-50.0, 0.0, 1.0, 60.0]),
+    )
+    def check(tau, rate, acc, b4):
+        pl = ffplan.plan(params, THETA_IN, THETA_FIN, 10.0, b4)
+        L = ffplan.Limits(tau_max=tau, q_dot_max=rate, q_ddot_max=acc)
+        laws = {m: ffplan.retime(pl, L, method=m, n_knots=301) for m in ("time_optimal", "smooth", "quintic")}
+        assert laws["time_optimal"].T <= laws["smooth"].T * (1 + 1e-9)
+        assert laws["time_optimal"].T <= laws["quintic"].T
+        for m, r in laws.items():
+            u = usage_1khz(r, L)
+            hyp.note(f"{m}: T = {r.T}, usage {u}")
+            assert worst(u) <= 1 + 1e-8, m
+            assert worst(u) >= 1 - 1e-3, m
+
+    check()
