@@ -5,7 +5,6 @@ how far each law exceeds the bounds at 1 kHz (first-principles torques). Not a t
 Run with `make bench` (or .venv/bin/python bench/bench_limits.py)."""
 from __future__ import annotations
 
-import logging
 import sys
 from pathlib import Path
 
@@ -16,7 +15,7 @@ import ffplan
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "python"))
 from bench_python import A, G, P, fmt, median_time, row  # noqa: E402
-from limits_reference import torques_fp  # noqa: E402
+from limits_reference import ToppraOnPath, torques_fp  # noqa: E402
 
 LIM = ffplan.Limits(tau_max=(1.0, 1.0), q_dot_max=(0.5, 0.5))
 
@@ -40,37 +39,16 @@ def main():
         return tr.q, tr.q_dot, tr.q_ddot
 
     try:
-        import toppra as ta
-        import toppra.algorithm as algo
-        import toppra.constraint as constraint
+        tp = ToppraOnPath(r, LIM, lambda q, qd, qdd: ffplan.joint_torques(P, q, qd, qdd))
     except ImportError:
         row("ffplan.retime (TOPP-RA in C++)", t_ff, "toppra: not installed", float("nan"))
         print(f"ffplan: T = {r.T:.4f} s, 1 kHz excess {excess_1khz(r.T, ff_sample):+.1e}")
         return
-    logging.getLogger("toppra").setLevel(logging.ERROR)
-    s = r.knots
-    sub = np.append(np.concatenate([np.linspace(s[i], s[i + 1], 5)[:-1] for i in range(len(s) - 1)]), 1.0)
-    path = ta.SplineInterpolator(sub, r.sample(r.time_at(sub)).q)
-
-    def inv_dyn(q, qd, qdd):
-        return ffplan.joint_torques(P, q, qd, qdd)
-
-    def toppra_run(grid, scheme):
-        cons = [
-            constraint.JointVelocityConstraint(np.array([[-0.5, 0.5], [-0.5, 0.5]])),
-            constraint.JointTorqueConstraint(inv_dyn, np.array([[-1.0, 1.0], [-1.0, 1.0]]), np.zeros(2),
-                                             discretization_scheme=scheme),
-        ]
-        inst = algo.TOPPRA(cons, path, gridpoints=grid, solver_wrapper="seidel")
-        sdd, sd, _, _ = inst.compute_parameterization(0, 0, return_data=True)
-        return inst.gridpoints, sd, sdd
-
-    interp = constraint.DiscretizationType.Interpolation
-    colloc = constraint.DiscretizationType.Collocation
+    s, interp, colloc, path, toppra_run = tp.knots, tp.interpolation, tp.collocation, tp.path, tp.profile
     t_tp = median_time(lambda: toppra_run(s, interp), reps=5)
     row("ffplan.retime (TOPP-RA in C++), 1001 knots", t_ff, "toppra, same path, knots, scheme", t_tp)
 
-    def law_sample(g, sd, sdd):
+    def law_sample(g, sd):
         """The piecewise-constant s_ddot law of a toppra profile, sampled at times t."""
         dt = 2 * np.diff(g) / (sd[:-1] + sd[1:])
         tk = np.concatenate([[0.0], np.cumsum(dt)])
@@ -91,8 +69,8 @@ def main():
           f"{r.stretch - 1:.1e}), 1 kHz excess {excess_1khz(r.T, ff_sample):+.1e}")
     for name, grid, scheme in (("same knots, interpolation", s, interp), ("same knots, collocation", s, colloc),
                                ("own grid, interpolation", None, interp), ("own grid, collocation", None, colloc)):
-        g, sd, sdd = toppra_run(grid, scheme)
-        T, sample = law_sample(g, sd, sdd)
+        g, sd = toppra_run(grid, scheme)
+        T, sample = law_sample(g, sd)
         print(f"  toppra {name:33s} T = {T:.4f} s ({len(g)} grid points), 1 kHz excess {excess_1khz(T, sample):+.1e}")
 
 

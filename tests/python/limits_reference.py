@@ -50,3 +50,41 @@ def torques_fp(p, q, q_dot, q_ddot, h=1e-6):
     Hdot = dH[0] * qd[:, :1, None] + dH[1] * qd[:, 1:2, None]
     dLdq = np.stack([0.5 * np.einsum("ni,nij,nj->n", qd, dH[k], qd) for k in range(2)], -1)
     return np.einsum("nij,nj->ni", H, qdd) + np.einsum("nij,nj->ni", Hdot, qd) - dLdq
+
+
+class ToppraOnPath:
+    """toppra (needs `toppra`) on the path of a RetimedPlan: a cubic spline through its q(s) at the knots and 3
+    points inside each interval, torque bounds through inv_dyn(q, q_dot, q_ddot), rate bounds q_dot_max."""
+
+    def __init__(self, retimed, limits, inv_dyn):
+        import logging
+
+        import toppra
+        import toppra.algorithm
+        import toppra.constraint
+
+        logging.getLogger("toppra").setLevel(logging.ERROR)
+        self._algo, self._cons = toppra.algorithm, toppra.constraint
+        s = retimed.knots
+        sub = np.append(np.concatenate([np.linspace(s[i], s[i + 1], 5)[:-1] for i in range(len(s) - 1)]), 1.0)
+        self.knots = s
+        self.path = toppra.SplineInterpolator(sub, retimed.sample(retimed.time_at(sub)).q)
+        self.vlim = np.array([[-v, v] for v in limits.q_dot_max])
+        self.tlim = np.array([[-t, t] for t in limits.tau_max])
+        self.inv_dyn = inv_dyn
+        self.interpolation = toppra.constraint.DiscretizationType.Interpolation
+        self.collocation = toppra.constraint.DiscretizationType.Collocation
+
+    def profile(self, grid, scheme):
+        """(grid points, s_dot at them): toppra's rest-to-rest profile (grid None: toppra's own grid)."""
+        cons = [
+            self._cons.JointVelocityConstraint(self.vlim),
+            self._cons.JointTorqueConstraint(self.inv_dyn, self.tlim, np.zeros(2), discretization_scheme=scheme),
+        ]
+        inst = self._algo.TOPPRA(cons, self.path, gridpoints=grid, solver_wrapper="seidel")
+        _, sd, _, _ = inst.compute_parameterization(0, 0, return_data=True)
+        return inst.gridpoints, sd
+
+    @staticmethod
+    def duration(grid, sd):
+        return float(np.sum(2 * np.diff(grid) / (sd[:-1] + sd[1:])))

@@ -10,7 +10,7 @@ import pytest
 
 import ffplan
 from conftest import THETA_FIN, THETA_IN
-from limits_reference import torques_fp
+from limits_reference import ToppraOnPath, torques_fp
 
 LIMITS = dict(tau_max=(1.0, 1.0), q_dot_max=(0.5, 0.5))  # the README example
 
@@ -227,34 +227,13 @@ def test_retimed_plan_pickles_and_samples_like_a_plan(paper_plan, limits, retime
 
 def test_time_optimal_against_toppra(paper_plan, limits, retimed):
     """toppra (TOPP-RA's reference implementation) on the same path, limits and grid."""
-    ta = pytest.importorskip("toppra")
-    import logging
-
-    import toppra.algorithm as algo
-    import toppra.constraint as constraint
-
-    logging.getLogger("toppra").setLevel(logging.ERROR)
-    p = paper_plan.params
-    s = retimed.knots
-    sub = np.append(np.concatenate([np.linspace(s[i], s[i + 1], 5)[:-1] for i in range(len(s) - 1)]), 1.0)
-    path = ta.SplineInterpolator(sub, retimed.sample(retimed.time_at(sub)).q)  # q(s) of the same path
-
-    def inv_dyn(q, qd, qdd):
-        return torques_fp(p, q, qd, qdd)[0]
+    pytest.importorskip("toppra")
+    tp = ToppraOnPath(retimed, limits, lambda q, qd, qdd: torques_fp(paper_plan.params, q, qd, qdd)[0])
 
     def duration(grid, scheme):
-        cons = [
-            constraint.JointVelocityConstraint(np.array([[-0.5, 0.5], [-0.5, 0.5]])),
-            constraint.JointTorqueConstraint(inv_dyn, np.array([[-1.0, 1.0], [-1.0, 1.0]]), np.zeros(2),
-                                             discretization_scheme=scheme),
-        ]
-        inst = algo.TOPPRA(cons, path, gridpoints=grid, solver_wrapper="seidel")
-        _, sd, _, _ = inst.compute_parameterization(0, 0, return_data=True)
-        g = inst.gridpoints
-        return float(np.sum(2 * np.diff(g) / (sd[:-1] + sd[1:])))
+        return tp.duration(*tp.profile(grid, scheme))
 
-    interp = constraint.DiscretizationType.Interpolation
-    colloc = constraint.DiscretizationType.Collocation
+    interp, colloc, s = tp.interpolation, tp.collocation, tp.knots
     same = duration(s, interp)  # same knots, same discretisation as ffplan's passes
     raw = retimed.T / retimed.stretch
     assert raw <= same * (1 + 1e-4)
