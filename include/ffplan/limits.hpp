@@ -155,6 +155,32 @@ Result<PathPoint<Scalar>> path_at(const GeneralPlan<Scalar>& pl, Scalar s) {
   return evaluate_path(pl, s);
 }
 
+// q2 = theta2 - theta1 = q2_in + phi(s) - phi_in on a CM path, phi = sign arccos(h) (Eq. 26c): its extremes
+// follow from the exact range of h (Eqs. 31-33), so joint-2 ranges are decided exactly there. Not available
+// for the general mount (false).
+template <class Scalar>
+bool q2_extremes_exact(const Plan<Scalar>& pl, Scalar& lo, Scalar& s_lo, Scalar& hi, Scalar& s_hi) {
+  using std::acos;
+  auto phi = [&](Scalar h) {
+    if (h > Scalar(1)) h = Scalar(1);
+    if (h < Scalar(-1)) h = Scalar(-1);
+    return Scalar(pl.branch.sign) * acos(h);
+  };
+  const Scalar c = pl.theta_in(2) - pl.theta_in(1) - pl.phi_in, dw = pl.w_fin - pl.w_in;
+  const Scalar at_hmin = c + phi(pl.h_range.min), at_hmax = c + phi(pl.h_range.max);
+  const Scalar s_hmin = (pl.h_range.arg_min - pl.w_in) / dw, s_hmax = (pl.h_range.arg_max - pl.w_in) / dw;
+  const bool up = pl.branch.sign > 0;  // arccos decreases: with sign +1, q2 is largest where h is smallest
+  hi = up ? at_hmin : at_hmax;
+  s_hi = up ? s_hmin : s_hmax;
+  lo = up ? at_hmax : at_hmin;
+  s_lo = up ? s_hmax : s_hmin;
+  return true;
+}
+template <class Scalar>
+bool q2_extremes_exact(const GeneralPlan<Scalar>&, Scalar&, Scalar&, Scalar&, Scalar&) {
+  return false;
+}
+
 constexpr int kPeakCandidates = 8;
 /// Uniform samples of the peak search (minimum_duration, joint ranges, the smoothed law's stretch).
 constexpr int kPeakSamples = 2001;
@@ -251,7 +277,8 @@ bool refined_peaks(F&& f, Scalar a, Scalar b, int n, Peaks<Scalar, M>& out) {
 
 /// Joint-angle ranges along the plan's path: q1(s), q2(s) from kPeakSamples = 2001 uniform samples of s in
 /// [0, 1] (s = (w - w_in) / (w_fin - w_in) for the analytic planners, t / T for the numeric one), each
-/// sampled extreme within 1 % refined by golden section to rounding. On JointRangeViolated, *where (if
+/// sampled extreme within 1 % refined by golden section to rounding; for the CM planner's paths q2 exactly,
+/// from the exact range of h (q2 = q2_in + sign (arccos h - arccos h_in), Eqs. 26c, 31-33). On JointRangeViolated, *where (if
 /// given) receives the worst excess: the joint, s, the plan's time there, q_j and the bound.
 template <class PlanT>
 Status check_joint_ranges(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim,
@@ -275,6 +302,13 @@ Status check_joint_ranges(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& l
   detail::Peaks<Scalar, 4> pk;
   if (!detail::refined_peaks<4>(f, Scalar(0), Scalar(1), detail::kPeakSamples, pk))
     return fail.ok() ? Status::error(ErrorCode::AngleNotFinite, "the plan's joint angles are not finite") : fail;
+  Scalar lo, s_lo, hi, s_hi;
+  if (detail::q2_extremes_exact(pl, lo, s_lo, hi, s_hi)) {
+    pk.value[2] = hi;
+    pk.arg[2] = s_hi;
+    pk.value[3] = -lo;
+    pk.arg[3] = s_lo;
+  }
   int worst = -1;
   Scalar excess = 0;
   for (int j = 0; j < 2; ++j) {

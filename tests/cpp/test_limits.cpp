@@ -200,6 +200,11 @@ TEST_CASE("joint ranges: the path is rejected with the joint, the time and the v
   CHECK(where.value >= hi(1) - 1e-12);           // the refined maximum is at least the brute-force one
   CHECK(where.value == Approx(hi(1)).margin(1e-8));
   CHECK(ffplan::evaluate(pl, where.t).value.q(1) == Approx(where.value).margin(1e-12));
+  // q2 of a CM path is decided exactly (from the exact h range): the brute-force maximum, 1e-7 either side.
+  L.q_hi(1) = hi(1) + 1e-7;
+  CHECK(ffplan::check_joint_ranges(pl, L).ok());
+  L.q_hi(1) = hi(1) - 1e-7;
+  CHECK(ffplan::check_joint_ranges(pl, L).code == ffplan::ErrorCode::JointRangeViolated);
   L.q_hi(1) = hi(1) + 1;
   L.q_lo(0) = lo(0) + 0.02;
   CHECK(ffplan::check_joint_ranges(pl, L, &where).code == ffplan::ErrorCode::JointRangeViolated);
