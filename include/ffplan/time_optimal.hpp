@@ -29,7 +29,7 @@ constexpr int kMaxToppKnots = 1001;
 /// Which time law a RetimedPlan follows.
 enum class TimingMethod : int {
   Quintic = 0,  ///< s(t / T) of Eq. 17a with the shortest T (minimum_duration())
-  TimeOptimal,  ///< TOPP-RA on a uniform grid of s: piecewise-constant s_ddot, bang-bang torques
+  TimeOptimal,  ///< TOPP-RA on a grid of s: piecewise-constant s_ddot, bang-bang torques
   Smooth,       ///< the time-optimal law averaged over a sliding window (continuous torques, bounded jerk)
 };
 
@@ -263,7 +263,7 @@ struct Stage {
 // over the base plan (lambda = 0.1), i.e. about uniform in the time a rate-limited traversal takes, with a
 // floor on the density in the plan's own time. (The analytic planners' s = (w - w_in) / dw crowds most of the
 // joint motion into the ends of [0, 1]: on the paper's path |q_s| is 122 at s = 0 and 0.8 at s = 1/2.)
-// sigma is integrated by the trapezoidal rule on kPilot = 4 (n - 1) uniform plan times and inverted linearly.
+// sigma is integrated by the trapezoidal rule on 4 (n - 1) uniform plan times and inverted linearly.
 template <class PlanT>
 Status path_grid(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim, int n, plan_scalar_t<PlanT>* s,
                  plan_scalar_t<PlanT>* pilot) {
