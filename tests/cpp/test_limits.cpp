@@ -410,3 +410,32 @@ TEST_CASE("float: the time-optimal law of the float plan follows the double one"
   REQUIRE(mf.ok());
   CHECK(double(mf.value.T) == Approx(ffplan::minimum_duration(paper_plan(), readme_limits()).value.T).epsilon(1e-4));
 }
+
+TEST_CASE("random robots, goals and limits: every law within its bounds at 1 kHz", "[limits][random]") {
+  RandomParams rng(2024);
+  int planned = 0;
+  for (int trial = 0; trial < 400 && planned < 6; ++trial) {
+    const Params p = rng.draw(0.0);
+    const Vec3 a = rng.angles(1.0), b = a + Vec3(rng.uni(-1, 1), rng.uni(-0.6, 0.6), rng.uni(-0.6, 0.6));
+    const auto pl = ffplan::plan(p, a, b, 10.0, rng.uni(-5, 5));
+    if (!pl.ok()) continue;
+    ++planned;
+    LimitsD L;
+    L.tau_max << rng.uni(0.2, 5), rng.uni(0.2, 5);
+    L.q_dot_max << rng.uni(0.1, 1), rng.uni(0.1, 1);
+    if (planned % 2) L.q_ddot_max << rng.uni(0.05, 1), rng.uni(0.05, 1);
+    INFO("trial " << trial);
+    const auto md = ffplan::minimum_duration(pl.value, L);
+    REQUIRE(md.ok());
+    REQUIRE(ffplan::retime_time_optimal(pl.value, L, g_ws, g_r, 401).ok());
+    REQUIRE(ffplan::retime_smooth(pl.value, L, g_ws, g_r2, 0.0, 401).ok());
+    CHECK(g_r.T <= md.value.T);
+    CHECK(g_r.T <= g_r2.T);
+    const Usage uq = usage_1khz(md.value.plan, L), uo = usage_1khz(g_r, L), us = usage_1khz(g_r2, L);
+    CHECK(uq.worst() <= 1 + 1e-9);
+    CHECK(uo.worst() <= 1 + 1e-9);
+    CHECK(us.worst() <= 1 + 1e-9);
+    CHECK(uo.worst() >= 1 - 1e-3);
+  }
+  CHECK(planned == 6);
+}
