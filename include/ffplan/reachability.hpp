@@ -324,8 +324,10 @@ Result<Interval<Scalar>> b4_interval(const SystemParams<Scalar>& params, const V
   if (!A) return {{}, A.status};
   if (!std::isfinite(theta_fin(0)))
     return make_error<Interval<Scalar>>(ErrorCode::AngleNotFinite, "theta_fin must be finite");
-  const detail::BSlice<Scalar> b = detail::b_slice(A.value, theta_fin(0), bounds);
   Interval<Scalar> out;
+  // A goal beyond the supported angle range cannot be planned: no b_4 serves it (as reachable_attitudes).
+  if (!(std::fabs(theta_fin(0)) <= Scalar(kMaxAngle))) return make_result(out);
+  const detail::BSlice<Scalar> b = detail::b_slice(A.value, theta_fin(0), bounds);
   out.empty = !(b.mid_ok && b.L < b.U);
   out.lo = b.L;
   out.hi = b.U;

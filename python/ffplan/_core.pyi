@@ -319,13 +319,14 @@ def plan(
     params: SystemParams,
     theta_in: ArrayLike,
     theta_fin: ArrayLike,
-    T: float,
+    T: float | None,
     b4: float | None = 1.0,
     degree: int = 4,
     shape: ArrayLike | None = None,
     method: str = "auto",
     *,
     min_margin: float = 0.0,
+    limits: Limits | None = None,
 ) -> Plan | GeneralPlan:
     """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError."""
 def verify_attitude(

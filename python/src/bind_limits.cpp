@@ -3,14 +3,12 @@
 // algorithms are in the core; this file converts arguments and results and formats error messages.
 //
 // For the lead (until the bindings are split and share a conversion header):
-//  - RetimedPlan.sample returns a private _RetimedTrajectory with the fields of Trajectory; once
-//    Trajectory / sample_plan<PlanT> are shared, return sample_plan(*r.plan, t) instead (sample_plan only
-//    needs ffplan::evaluate(RetimedPlan, t)).
 //  - GeneralPlan inputs: retime_any() / minimum_duration_any() take a Plan only; a GeneralPlan branch needs
 //    the C++ GeneralPlan of the Python object (GeneralPlanPy::pl) and is otherwise the same template.
-//  - _verify_retimed / _simulate_retimed are temporary: verify_attitude / simulate can dispatch on
-//    RetimedPlan (the core templates accept ffplan::RetimedPlan unchanged).
+//  - verify_attitude / simulate reach a RetimedPlan through its _verify_with / _simulate_with methods
+//    (the core templates accept ffplan::RetimedPlan unchanged).
 #include "bind_limits.hpp"
+#include "convert.hpp"
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
@@ -314,52 +312,7 @@ py::array_t<double> out_array(bool scalar, py::ssize_t n, std::vector<py::ssize_
 }
 
 /// Temporary: the fields of Trajectory (see the note at the top).
-struct RetimedTrajectory {
-  py::object t, theta, theta_dot, theta_ddot, q, q_dot, q_ddot, tau, u, v, w, h;
-  static const std::vector<const char*>& keys() {
-    static const std::vector<const char*> k = {"t", "theta", "theta_dot", "theta_ddot", "q", "q_dot",
-                                               "q_ddot", "tau", "u", "v", "w", "h"};
-    return k;
-  }
-  py::object get(const std::string& key) const {
-    const py::object* f[] = {&t, &theta, &theta_dot, &theta_ddot, &q, &q_dot, &q_ddot, &tau, &u, &v, &w, &h};
-    for (size_t i = 0; i < keys().size(); ++i)
-      if (key == keys()[i]) return *f[i];
-    throw py::key_error(key);
-  }
-};
-
-RetimedTrajectory sample_retimed(const RetimedPy& R, py::object t_obj) {
-  const auto t = values_arg(t_obj, "t");
-  const bool scalar = t.ndim() == 0;
-  const py::ssize_t n = t.size();
-  auto tt = out_array(scalar, n, {}), th = out_array(scalar, n, {3}), thd = out_array(scalar, n, {3}),
-       thdd = out_array(scalar, n, {3}), q = out_array(scalar, n, {2}), qd = out_array(scalar, n, {2}),
-       qdd = out_array(scalar, n, {2}), tau = out_array(scalar, n, {2}), u = out_array(scalar, n, {}),
-       v = out_array(scalar, n, {}), w = out_array(scalar, n, {}), h = out_array(scalar, n, {});
-  for (py::ssize_t i = 0; i < n; ++i) {
-    const auto r = ffplan::evaluate(*R.r, t.data()[i]);
-    if (!r) raise_status(r.status);
-    const auto& st = r.value;
-    tt.mutable_data()[i] = st.t;
-    for (int j = 0; j < 3; ++j) {
-      th.mutable_data()[3 * i + j] = st.theta(j);
-      thd.mutable_data()[3 * i + j] = st.theta_dot(j);
-      thdd.mutable_data()[3 * i + j] = st.theta_ddot(j);
-    }
-    for (int j = 0; j < 2; ++j) {
-      q.mutable_data()[2 * i + j] = st.q(j);
-      qd.mutable_data()[2 * i + j] = st.q_dot(j);
-      qdd.mutable_data()[2 * i + j] = st.q_ddot(j);
-      tau.mutable_data()[2 * i + j] = st.tau(j);
-    }
-    u.mutable_data()[i] = st.u;
-    v.mutable_data()[i] = st.v;
-    w.mutable_data()[i] = st.w;
-    h.mutable_data()[i] = st.h;
-  }
-  return RetimedTrajectory{tt, th, thd, thdd, q, qd, qdd, tau, u, v, w, h};
-}
+ffplan_py::Trajectory sample_retimed(const RetimedPy& R, py::object t_obj) { return ffplan_py::sample_plan(*R.r, t_obj); }
 
 template <class F>
 py::array_t<double> map_values(py::object x_obj, const char* name, F f) {
@@ -462,20 +415,6 @@ void bind_limits(py::module_& m) {
         "path and are checked first (PlanningError JointRangeViolated with the joint, time and value). Returns a\n"
         "MinimumDuration (T, active bound, the re-timed Plan, usage).");
 
-  py::class_<RetimedTrajectory>(m, "_RetimedTrajectory", "RetimedPlan.sample(): the fields of Trajectory")
-      .def_readonly("t", &RetimedTrajectory::t)
-      .def_readonly("theta", &RetimedTrajectory::theta)
-      .def_readonly("theta_dot", &RetimedTrajectory::theta_dot)
-      .def_readonly("theta_ddot", &RetimedTrajectory::theta_ddot)
-      .def_readonly("q", &RetimedTrajectory::q)
-      .def_readonly("q_dot", &RetimedTrajectory::q_dot)
-      .def_readonly("q_ddot", &RetimedTrajectory::q_ddot)
-      .def_readonly("tau", &RetimedTrajectory::tau)
-      .def_readonly("u", &RetimedTrajectory::u)
-      .def_readonly("v", &RetimedTrajectory::v)
-      .def_readonly("w", &RetimedTrajectory::w)
-      .def_readonly("h", &RetimedTrajectory::h)
-      .def("__getitem__", &RetimedTrajectory::get);
 
   py::class_<RetimedPy>(m, "RetimedPlan",
                         "A plan's geometric path with another time law (made by retime()): the same end points and\n"
@@ -516,6 +455,26 @@ void bind_limits(py::module_& m) {
              const double k = R.r->law.stretch;
              return law_array(R, R.r->law.s_dd, R.r->law.n > 0 ? R.r->law.n - 1 : 0, 1.0 / (k * k)); },
            "the constant d2s/dt2 on each grid interval of the time-optimal law, 1/s^2")
+      .def("_verify_with", [](const RetimedPy& R, double rtol, double atol, int n_check, long max_steps) {
+             ffplan::Result<ffplan::AttitudeCheck> r;
+             const ffplan::VerifyOptions o = ffplan_py::verify_options(rtol, atol, n_check, max_steps);
+             {
+               py::gil_scoped_release release;
+               r = ffplan::verify_attitude(*R.r, o);
+             }
+             return ffplan_py::value_or_interrupt(r);
+           }, "rtol"_a, "atol"_a, "n_check"_a, "max_steps"_a, "verify_attitude() for a RetimedPlan (the core's template)")
+      .def("_simulate_with", [](const RetimedPy& R, const Params& true_params, double rtol, double atol, int n_out,
+                                bool full_model, long max_steps, py::object theta_start) {
+             ffplan::Result<ffplan::Simulation> r;
+             const ffplan::SimOptions o = ffplan_py::sim_options(rtol, atol, n_out, full_model, max_steps, theta_start);
+             {
+               py::gil_scoped_release release;
+               r = ffplan::simulate(*R.r, true_params, o);
+             }
+             return ffplan_py::simulation_py(ffplan_py::value_or_interrupt(r));
+           }, "true_params"_a, "rtol"_a, "atol"_a, "n_out"_a, "full_model"_a, "max_steps"_a, "theta_start"_a,
+           "simulate() for a RetimedPlan (the core's template)")
       .def("time_at", [](const RetimedPy& R, py::object s) {
              return map_values(s, "s", [&](double x) { return ffplan::time_at(R.r->law, x); }); }, "s"_a,
            "the time at which the law reaches path parameter s in [0, 1] (scalar or (N,))")
@@ -551,39 +510,4 @@ void bind_limits(py::module_& m) {
         "Raises PlanningError (JointRangeViolated: the path leaves a joint range, with the joint, time and value;\n"
         "RetimingStalled) or ValueError for bad arguments.");
 
-  // Temporary, for the tests (the lead's verify_attitude / simulate will dispatch on RetimedPlan).
-  m.def("_verify_retimed", [](const RetimedPy& R, double rtol, double atol, int n_check, long max_steps) {
-        ffplan::VerifyOptions o;
-        o.rtol = rtol;
-        o.atol = atol;
-        o.n_check = n_check;
-        o.max_steps = max_steps;
-        ffplan::Result<ffplan::AttitudeCheck> r;
-        {
-          py::gil_scoped_release release;
-          r = ffplan::verify_attitude(*R.r, o);
-        }
-        if (!r) raise_status(r.status);
-        return r.value;
-      }, "plan"_a, "rtol"_a = 1e-10, "atol"_a = 1e-12, "n_check"_a = 1001, "max_steps"_a = 200000);
-  m.def("_simulate_retimed", [](const RetimedPy& R, double rtol, double atol, int n_out, long max_steps) {
-        ffplan::SimOptions o;
-        o.rtol = rtol;
-        o.atol = atol;
-        o.n_out = n_out;
-        o.max_steps = max_steps;
-        ffplan::Result<ffplan::Simulation> r;
-        {
-          py::gil_scoped_release release;
-          r = ffplan::simulate(*R.r, R.r->params, o);
-        }
-        if (!r) raise_status(r.status);
-        py::dict d;
-        d["max_tracking_error"] = r.value.max_tracking_error;
-        d["final_attitude_error"] = r.value.final_attitude_error;
-        d["max_tracking_error_full"] = r.value.max_tracking_error_full;
-        d["final_attitude_error_full"] = r.value.final_attitude_error_full;
-        d["theta_final"] = py::make_tuple(r.value.theta.back()(0), r.value.theta.back()(1), r.value.theta.back()(2));
-        return d;
-      }, "plan"_a, "rtol"_a = 1e-10, "atol"_a = 1e-12, "n_out"_a = 501, "max_steps"_a = 500000);
 }

@@ -1,6 +1,8 @@
 // ffplan._core: bindings of planner.
 #include "convert.hpp"
 
+#include <ffplan/limits.hpp>
+
 namespace ffplan_py {
 
 namespace {
@@ -39,12 +41,22 @@ std::string refusal_message(const ffplan::Status& st, const ffplan::PlanReport<d
 // plan(): arguments to a PlanRequest, then the core's front door (plan_request.hpp) decides everything.
 py::object plan_front_door(const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object T_obj,
                            py::object b4_obj, py::object degree_obj, py::object shape_obj, py::object method_obj,
-                           double min_margin) {
+                           double min_margin, py::object limits_obj) {
   ffplan::PlanRequest<double> rq;
   rq.method = method_arg(method_obj);
   rq.theta_in = vec3_arg(theta_in_obj, "theta_in");
   rq.theta_fin = vec3_arg(theta_fin_obj, "theta_fin");
-  rq.T = scalar_arg(T_obj, "T");
+  const ffplan::Limits<double>* limits = nullptr;
+  if (!limits_obj.is_none()) {
+    if (!py::isinstance<ffplan::Limits<double>>(limits_obj))
+      throw py::type_error("limits must be an ffplan.Limits or None; got " +
+                           std::string(py::str(py::type::of(limits_obj).attr("__name__"))));
+    limits = &limits_obj.cast<const ffplan::Limits<double>&>();
+  }
+  if (T_obj.is_none() && !limits)
+    throw py::value_error("T=None (the shortest duration) needs limits=ffplan.Limits(...); otherwise give T in seconds");
+  // The path does not depend on T: with T=None it is planned at 10 s, then re-timed to the shortest T.
+  rq.T = T_obj.is_none() ? 10.0 : scalar_arg(T_obj, "T");
   rq.degree = degree_arg(degree_obj);
   rq.min_margin = min_margin;
   const int n_shape = rq.degree - 3;
@@ -83,6 +95,27 @@ py::object plan_front_door(const Params& p, py::object theta_in_obj, py::object 
             refusal_message(ffplan::Status::error(rep.fallback_code, rep.fallback_message), rep) +
             ") and the numeric fallback failed: " + msg;
     raise_status(g_planning_error, r.status, msg, &p);
+  }
+  if (limits) {  // the shortest quintic within the limits (T=None), or a check of the given T against them
+    ffplan::RangeViolation<double> where;
+    ffplan::Status st;
+    {
+      py::gil_scoped_release release;
+      if (r.value.is_cm) {
+        const auto md = ffplan::minimum_duration(r.value.cm, *limits, &where);
+        st = md.status;
+        if (md && T_obj.is_none()) r.value.cm = md.value.plan;
+        else if (md && md.value.T > rq.T) st = ffplan::Status::error(ErrorCode::DurationInvalid,
+            "the given T is shorter than the shortest duration within the limits (see ffplan.minimum_duration)");
+      } else {
+        const auto md = ffplan::minimum_duration(r.value.general, *limits, &where);
+        st = md.status;
+        if (md && T_obj.is_none()) r.value.general = md.value.plan;
+        else if (md && md.value.T > rq.T) st = ffplan::Status::error(ErrorCode::DurationInvalid,
+            "the given T is shorter than the shortest duration within the limits (see ffplan.minimum_duration)");
+      }
+    }
+    if (!st) raise_status(g_planning_error, st, st.message);
   }
   if (r.value.is_cm) return py::cast(r.value.cm);
   std::string why;
@@ -383,7 +416,7 @@ void bind_planner(py::module_& m) {
   g_b4_default = py::float_(1.0).release().ptr();
   m.def("plan", &plan_front_door, "params"_a, "theta_in"_a, "theta_fin"_a, "T"_a,
         py::arg_v("b4", py::reinterpret_borrow<py::object>(g_b4_default), "1.0"), "degree"_a = 4,
-        "shape"_a = py::none(), "method"_a = "auto", py::kw_only(), "min_margin"_a = 0.0,
+        "shape"_a = py::none(), "method"_a = "auto", py::kw_only(), "min_margin"_a = 0.0, "limits"_a = py::none(),
         "Plans the rest-to-rest maneuver from theta_in to theta_fin (absolute angles, rad) in T seconds.\n"
         "\n"
         "r0 = 0 (arm on the spacecraft CM; method 'auto' or 'analytic'): the polynomial u(w) of Eq. 28 (free\n"
@@ -409,6 +442,9 @@ void bind_planner(py::module_& m) {
         "SingularJacobian, GoalOnOtherSheet, Unreachable, ...) the numeric planner, and the plan says so\n"
         "(plan.method == 'numeric', plan.fallback gives the analytic refusal).\n"
         "\n"
+        "T=None with limits=ffplan.Limits(...): the shortest quintic timing of the same path within the limits\n"
+        "(closed form from the scaling laws; ffplan.minimum_duration reports the active bound); with T given,\n"
+        "limits are checked (PlanningError when T is too short or the path leaves a joint range).\n"
         "min_margin: refuse (PlanningError MarginTooSmall) a plan whose margin min(1 - |h|) is below it; plans with a\n"
         "margin below 1e-3 carry plan.low_margin = True (rates and torques grow like 1/sqrt(margin)).\n"
         "Every plan ends at theta_fin within 1e-9 rad (checked by the core; GoalMissed otherwise).\n"

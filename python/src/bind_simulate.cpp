@@ -62,7 +62,16 @@ void bind_simulate(py::module_& m) {
       [](const Params& p, py::object plan_obj, py::object true_obj, double rtol, double atol, int n_out, bool full_model,
          long max_steps, py::object start_obj) {
         const bool is_cm_plan = py::isinstance<PlanD>(plan_obj);
-        if (!is_cm_plan && !py::isinstance<GeneralPlanPy>(plan_obj)) throw py::type_error(plan_type_message(plan_obj));
+        if (!is_cm_plan && !py::isinstance<GeneralPlanPy>(plan_obj)) {
+          if (!py::hasattr(plan_obj, "_simulate_with")) throw py::type_error(plan_type_message(plan_obj));
+          check_plan_params(&p, plan_obj.attr("params").cast<Params>());
+          if (!true_obj.is_none() && !py::isinstance<Params>(true_obj))
+            throw py::type_error("true_params must be a SystemParams or None; got " +
+                                 std::string(py::str(py::type::of(true_obj).attr("__name__"))));
+          return plan_obj.attr("_simulate_with")(true_obj.is_none() ? py::cast(p) : true_obj, rtol, atol, n_out,
+                                                 full_model, max_steps, start_obj)
+              .cast<SimulationPy>();
+        }
         const Params& plan_params =
             is_cm_plan ? plan_obj.cast<const PlanD&>().params : plan_obj.cast<const GeneralPlanPy&>().pl.params;
         check_plan_params(&p, plan_params);
@@ -70,17 +79,7 @@ void bind_simulate(py::module_& m) {
           throw py::type_error("true_params must be a SystemParams or None; got " +
                                std::string(py::str(py::type::of(true_obj).attr("__name__"))));
         const Params tp = true_obj.is_none() ? p : true_obj.cast<Params>();
-        ffplan::SimOptions opt;
-        opt.rtol = rtol;
-        opt.atol = atol;
-        opt.n_out = n_out;
-        opt.full_model = full_model;
-        opt.max_steps = max_steps;
-        opt.cancel = python_cancel_hook();
-        if (!start_obj.is_none()) {
-          opt.has_theta_start = true;
-          opt.theta_start = vec3_arg(start_obj, "theta_start");
-        }
+        const ffplan::SimOptions opt = sim_options(rtol, atol, n_out, full_model, max_steps, start_obj);
         ffplan::Result<ffplan::Simulation> r;
         if (is_cm_plan) {
           const PlanD& pl = plan_obj.cast<const PlanD&>();
@@ -91,26 +90,7 @@ void bind_simulate(py::module_& m) {
           py::gil_scoped_release release;
           r = ffplan::simulate(pl, tp, opt);
         }
-        const ffplan::Simulation& sim = value_or_interrupt(r);
-        SimulationPy out;
-        out.t = to_numpy(sim.t.data(), static_cast<py::ssize_t>(sim.t.size()));
-        out.theta = rows_numpy<3>(sim.theta);
-        out.theta_full = rows_numpy<3>(sim.theta_full);
-        out.theta_plan = rows_numpy<3>(sim.theta_plan);
-        out.tau = rows_numpy<2>(sim.tau);
-        out.cm_full = rows_numpy<2>(sim.cm_full);
-        out.max_tracking_error = sim.max_tracking_error;
-        out.final_attitude_error = sim.final_attitude_error;
-        out.final_joint_error = sim.final_joint_error;
-        if (sim.has_full) {
-          out.max_tracking_error_full = py::float_(sim.max_tracking_error_full);
-          out.final_attitude_error_full = py::float_(sim.final_attitude_error_full);
-          out.max_model_difference = py::float_(sim.max_model_difference);
-          out.max_cm_drift = py::float_(sim.max_cm_drift);
-        }
-        out.steps = sim.steps;
-        out.steps_full = sim.steps_full;
-        return out;
+        return simulation_py(value_or_interrupt(r));
       },
       "params"_a, "plan"_a, "true_params"_a = py::none(), "rtol"_a = 1e-10, "atol"_a = 1e-12, "n_out"_a = 501,
       "full_model"_a = true, "max_steps"_a = 500000, py::kw_only(), "theta_start"_a = py::none(),

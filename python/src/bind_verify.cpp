@@ -34,12 +34,7 @@ void bind_verify(py::module_& m) {
       });
 
   auto verify = [](const Params* p, py::object plan_obj, double rtol, double atol, int n_check, long max_steps) {
-    ffplan::VerifyOptions opt;
-    opt.rtol = rtol;
-    opt.atol = atol;
-    opt.n_check = n_check;
-    opt.max_steps = max_steps;
-    opt.cancel = python_cancel_hook();
+    const ffplan::VerifyOptions opt = verify_options(rtol, atol, n_check, max_steps);
     ffplan::Result<AC> r;
     if (py::isinstance<PlanD>(plan_obj)) {
       const PlanD& pl = plan_obj.cast<const PlanD&>();
@@ -51,6 +46,9 @@ void bind_verify(py::module_& m) {
       check_plan_params(p, pl.params);
       py::gil_scoped_release release;
       r = ffplan::verify_attitude(pl, opt);
+    } else if (py::hasattr(plan_obj, "_verify_with")) {  // plan-like (RetimedPlan, Maneuver): the core's templates
+      check_plan_params(p, plan_obj.attr("params").cast<Params>());
+      return plan_obj.attr("_verify_with")(rtol, atol, n_check, max_steps).cast<AC>();
     } else {
       throw py::type_error(plan_type_message(plan_obj));
     }

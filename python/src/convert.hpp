@@ -458,7 +458,7 @@ inline std::string general_plan_repr(const GeneralPlanPy& g) {
 // 7. verify (verify.hpp)
 // ---------------------------------------------------------------------------------------------
 inline std::string plan_type_message(py::handle obj) {
-  return "plan must be a Plan or a GeneralPlan (made by ffplan.plan()); got " +
+  return "plan must be a Plan, a GeneralPlan or a RetimedPlan (made by ffplan.plan() or ffplan.retime()); got " +
          std::string(py::str(py::type::of(obj).attr("__name__")));
 }
 
@@ -550,6 +550,34 @@ py::array_t<double> rows_numpy(const std::vector<Eigen::Matrix<double, K, 1>>& x
 
 inline bool same_params(const Params& a, const Params& b) { return a.m == b.m && a.I == b.I && a.l == b.l && a.r == b.r; }
 
+/// A core Simulation as the Python Simulation (numpy arrays; None for the full model's fields when not run).
+inline SimulationPy simulation_py(const ffplan::Simulation& sim) {
+  SimulationPy out;
+  out.t = to_numpy(sim.t.data(), static_cast<py::ssize_t>(sim.t.size()));
+  out.theta = rows_numpy<3>(sim.theta);
+  out.theta_full = rows_numpy<3>(sim.theta_full);
+  out.theta_plan = rows_numpy<3>(sim.theta_plan);
+  out.tau = rows_numpy<2>(sim.tau);
+  out.cm_full = rows_numpy<2>(sim.cm_full);
+  out.max_tracking_error = sim.max_tracking_error;
+  out.final_attitude_error = sim.final_attitude_error;
+  out.final_joint_error = sim.final_joint_error;
+  if (sim.has_full) {
+    out.max_tracking_error_full = py::float_(sim.max_tracking_error_full);
+    out.final_attitude_error_full = py::float_(sim.final_attitude_error_full);
+    out.max_model_difference = py::float_(sim.max_model_difference);
+    out.max_cm_drift = py::float_(sim.max_cm_drift);
+  }
+  out.steps = sim.steps;
+  out.steps_full = sim.steps_full;
+  return out;
+}
+
+/// Options of verify_attitude / simulate as the core takes them (with the Ctrl-C hook).
+inline ffplan::VerifyOptions verify_options(double rtol, double atol, int n_check, long max_steps);
+inline ffplan::SimOptions sim_options(double rtol, double atol, int n_out, bool full_model, long max_steps,
+                                      py::handle theta_start);
+
 /// params given with a plan must be the plan's own (ParamsMismatch otherwise); nullptr: the plan's are used.
 inline void check_plan_params(const Params* given, const Params& plans) {
   if (given && !same_params(*given, plans))
@@ -573,6 +601,32 @@ inline ffplan::CancelHook python_cancel_hook() {
     return PyErr_CheckSignals() != 0;
   };
   return h;
+}
+
+inline ffplan::VerifyOptions verify_options(double rtol, double atol, int n_check, long max_steps) {
+  ffplan::VerifyOptions opt;
+  opt.rtol = rtol;
+  opt.atol = atol;
+  opt.n_check = n_check;
+  opt.max_steps = max_steps;
+  opt.cancel = python_cancel_hook();
+  return opt;
+}
+
+inline ffplan::SimOptions sim_options(double rtol, double atol, int n_out, bool full_model, long max_steps,
+                                      py::handle theta_start) {
+  ffplan::SimOptions opt;
+  opt.rtol = rtol;
+  opt.atol = atol;
+  opt.n_out = n_out;
+  opt.full_model = full_model;
+  opt.max_steps = max_steps;
+  opt.cancel = python_cancel_hook();
+  if (!theta_start.is_none()) {
+    opt.has_theta_start = true;
+    opt.theta_start = vec3_arg(theta_start, "theta_start");
+  }
+  return opt;
 }
 
 /// value_or_raise, except that an interruption re-raises the pending Python exception (KeyboardInterrupt).

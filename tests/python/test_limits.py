@@ -161,7 +161,7 @@ def test_time_optimal_keeps_the_path_and_the_final_attitude(paper_plan, retimed)
     s = np.linspace(0.0, 1.0, 57)
     assert np.abs(retimed.sample(retimed.time_at(s)).theta - retimed.base.sample(
         np.array([retimed.base.T * _quintic_inverse(x) for x in s])).theta).max() < 1e-12
-    chk = ffplan._core._verify_retimed(retimed, rtol=1e-14, atol=1e-16, max_steps=2000000)
+    chk = ffplan.verify_attitude(retimed, rtol=1e-14, atol=1e-16, max_steps=2000000)
     theta0_end = paper_plan.sample(paper_plan.T).theta[0]
     assert chk.final_error < 1e-10
     assert abs(chk.theta0_final - theta0_end) < 1e-10
@@ -190,7 +190,7 @@ def test_smooth_and_quintic_methods(paper_plan, limits, retimed):
     assert worst(usage_1khz(q, limits)) <= 1 + 1e-8
     wide = ffplan.retime(paper_plan, limits, method="smooth", window=1.0)
     assert wide.T > sm.T and wide.window == 1.0
-    chk = ffplan._core._verify_retimed(sm, rtol=1e-13, atol=1e-15)
+    chk = ffplan.verify_attitude(sm, rtol=1e-13, atol=1e-15)
     assert abs(chk.theta0_final - paper_plan.sample(paper_plan.T).theta[0]) < 1e-10
 
 

@@ -226,3 +226,29 @@ def test_simulate_from_a_perturbed_start(p):
     assert sim.final_attitude_error == pytest.approx(0.01, abs=1e-6)
     with pytest.raises(ffplan.FfplanError):
         ffplan.simulate(p, pl, theta_start=[0.0, math.nan, 0.0])
+
+
+def test_plan_with_limits_and_no_duration_is_the_shortest_quintic(p):
+    L = ffplan.Limits(tau_max=(1.0, 1.0), q_dot_max=(0.5, 0.5))
+    pl = ffplan.plan(p, S, G, None, 1.0, limits=L)
+    md = ffplan.minimum_duration(ffplan.plan(p, S, G, T, 1.0), L)
+    assert pl.T == pytest.approx(md.T, rel=1e-12)
+    # the same path: angles at equal fractions of the duration agree; the end is the goal
+    a, b = ffplan.plan(p, S, G, T, 1.0).sample(0.37 * T), pl.sample(0.37 * pl.T)
+    np.testing.assert_allclose(a.theta, b.theta, atol=1e-13)
+    np.testing.assert_allclose(pl.sample(pl.T).theta, G, atol=1e-9)
+    # every bound holds on a dense sample, and one is reached (torques by Eq. 1 here; test_limits checks them
+    # against the first-principles Lagrangian)
+    tr = pl.sample(np.linspace(0, pl.T, 4001))
+    use = max(np.abs(tr.tau).max(0).max() / 1.0, np.abs(tr.q_dot).max(0).max() / 0.5)
+    assert use <= 1 + 1e-9 and use > 1 - 1e-6
+    with pytest.raises(ffplan.PlanningError, match="shorter than the shortest duration"):
+        ffplan.plan(p, S, G, 0.5 * pl.T, 1.0, limits=L)
+    assert ffplan.plan(p, S, G, 2 * pl.T, 1.0, limits=L).T == 2 * pl.T
+    with pytest.raises(ValueError, match="T=None .* needs limits"):
+        ffplan.plan(p, S, G, None, 1.0)
+    # the re-timed plans verify and simulate through the same functions as plans
+    rt = ffplan.retime(pl, L)
+    assert ffplan.verify_attitude(rt, rtol=1e-12, atol=1e-14, max_steps=10**6).goal_error < 1e-6
+    sim = ffplan.simulate(p, rt, n_out=21, full_model=False, rtol=1e-10, atol=1e-12, max_steps=10**6)
+    assert sim.final_attitude_error < 1e-5
