@@ -9,7 +9,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ python3 python3-venv python3-dev \
   clang-14 libclang-rt-14-dev
-PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy
+PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy tqdm pyyaml
 # Test-only, optional: the Pinocchio cross-check is skipped where it cannot be installed.
 PIP_OPTIONAL := pin
 

@@ -11,6 +11,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from . import _core
 from ._core import GeneralPlan, Plan, SystemParams, simulate
 
 __all__ = ["SensitivityRecord", "sensitivity", "PARAM_FIELDS", "perturbed"]
@@ -42,6 +43,11 @@ def perturbed(params: SystemParams, name: str, fraction: float) -> SystemParams:
 
 
 def _joint_angles(theta: np.ndarray) -> np.ndarray:
+    """q1 = theta1 - theta0, q2 = theta2 - theta1: ``ffplan.relative_angles`` of the core."""
+    core = getattr(_core, "relative_angles", None)
+    if core is not None:
+        return np.asarray(core(theta))
+    # TODO(core relative_angles): remove once ffplan.relative_angles is on main.
     return np.array([theta[1] - theta[0], theta[2] - theta[1]])
 
 

@@ -13,14 +13,15 @@ Layout (see ``ffplan config-example``)::
 with the general transform (and, with method "auto", the numeric planner where the analytic one refuses).
 
 Range checks of the physical parameters are the C++ core's (SystemParams validation); this module
-checks presence, types and finiteness, and maps the core's message back to the file's field.
+checks presence, types, nesting and finiteness, and maps the core's field (``FfplanError.field``) back to the
+file's key and value.
 """
 from __future__ import annotations
 
 import math
 import re
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -44,7 +45,14 @@ METHODS = ("auto", "analytic", "numeric")
 
 
 class ConfigError(ValueError):
-    """A maneuver file cannot be used; the message is one line naming the file and the field."""
+    """A maneuver file cannot be used; the message is one line naming the file and the field.
+
+    ``error_code`` is the core's ErrorCode name when the core refused a value (else None)."""
+
+    def __init__(self, msg: str, error_code: str | None = None):
+        super().__init__(msg)
+        self.error_code = error_code
+        self.category = "Input"
 
 
 @dataclass(frozen=True)
@@ -58,6 +66,13 @@ class Maneuver:
     b4: float
     source: str = "<built-in>"
     method: str = "auto"
+    #: the file's values by (section, key), as written (degrees), for error messages
+    values: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def describe_field(self, core_field: str | None) -> str | None:
+        """The file's key and value of a core field name (``FfplanError.field``: "m1", "T", "theta_fin", ...),
+        e.g. "[params] m[1] = -4"; None when the core names no field."""
+        return describe_field(self.values, core_field)
 
     @property
     def theta_in_deg(self) -> np.ndarray:
@@ -103,7 +118,92 @@ def _vec3(x, where: str) -> list[float]:
     return [_number(v, f"{where}[{i}]") for i, v in enumerate(x)]
 
 
-_CORE_FIELD = re.compile(r"^([mIlr])([012]) ")
+# core field name (FfplanError.field) -> the file's (section, key); an index may follow ("m1", "theta_fin[0]")
+_CORE_FIELDS = {"m": ("params", "m"), "I": ("params", "I"), "l": ("params", "l"), "r": ("params", "r"),
+                "theta_in": ("start", "theta_deg"), "start": ("start", "theta_deg"),
+                "theta_fin": ("goal", "theta_deg"), "goal": ("goal", "theta_deg"),
+                "T": ("timing", "T_s"), "T_s": ("timing", "T_s"), "b4": ("shape", "b4"),
+                "method": ("planner", "method")}
+_FIELD_NAME = re.compile(r"^([A-Za-z_]+?)_?\[?([0-9]*)\]?$")
+
+
+def describe_field(values: dict, core_field: str | None) -> str | None:
+    """ "[section] key[i] = value" for a core field name; None when there is none."""
+    if not core_field:
+        return None
+    hit = _FIELD_NAME.match(str(core_field))
+    if str(core_field) in _CORE_FIELDS or not hit:
+        name, idx = str(core_field), ""
+    else:
+        name, idx = hit.group(1), hit.group(2)
+    if name not in _CORE_FIELDS:
+        return f"{core_field}"
+    sec, key = _CORE_FIELDS[name]
+    where = f"[{sec}] {key}"
+    value = values.get((sec, key))
+    if idx != "":
+        i = int(idx)
+        where += f"[{i}]"
+        value = value[i] if isinstance(value, list) and i < len(value) else None
+    return where if value is None else f"{where} = {_fmt(value) if not isinstance(value, float) else f'{value:g}'}"
+
+
+#: arrays nested deeper than this are refused before the TOML parser sees them (a maneuver file needs 1)
+MAX_NESTING = 4
+
+
+def check_nesting(text: str, source: str) -> None:
+    """Refuses arrays or inline tables nested deeper than MAX_NESTING, naming the key, before any recursive
+    parsing (tomllib recurses once per level). A small scanner of TOML: strings and comments are skipped,
+    brackets counted inside values only (table headers are not values)."""
+    depth, in_value, key_start, section, key = 0, False, 0, None, None
+    i, n = 0, len(text)
+    while i < n:
+        c = text[i]
+        if c in "\"'":
+            q3 = text[i:i + 3]
+            if q3 in ('"""', "'''"):
+                end = text.find(q3, i + 3)
+                i = n if end < 0 else end + 3
+                continue
+            j = i + 1
+            while j < n and text[j] != c and text[j] != "\n":
+                j += 2 if (c == '"' and text[j] == "\\") else 1
+            i = j + 1
+            continue
+        if c == "#":
+            end = text.find("\n", i)
+            i = n if end < 0 else end
+            continue
+        if not in_value:
+            if c == "=":
+                key, in_value = text[key_start:i].strip(), True
+            elif c == "[" and text[key_start:i].strip() == "":  # a table header [x] or [[x]]
+                end = text.find("\n", i)
+                end = n if end < 0 else end
+                section = text[i:end].split("#", 1)[0].strip().strip("[]").strip()
+                i, key_start = end, end
+                continue
+            elif c == "\n":
+                key_start = i + 1
+        else:
+            if c in "[{":
+                depth += 1
+                if depth > MAX_NESTING:
+                    where = f"[{section}] {key}" if section else f"{key}"
+                    raise ConfigError(f"{source}: {where}: arrays nested more than {MAX_NESTING} deep (a maneuver file "
+                                      "has arrays of numbers)")
+            elif c in "]}":
+                depth = max(0, depth - 1)
+            elif c == "\n" and depth == 0:
+                in_value, key_start = False, i + 1
+        i += 1
+
+
+def _legacy_field(msg: str) -> str | None:
+    # TODO(core FfplanError.field): remove once the core's errors carry .field (then e.field is used alone).
+    hit = re.match(r"^([mIlr][012]) ", msg)
+    return hit.group(1) if hit else None
 
 
 def parse_config(data: dict, source: str = "<config>") -> Maneuver:
@@ -138,15 +238,15 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
             except ConfigError as e:
                 raise ConfigError(pre + str(e)) from None
     p = {k: vals[("params", k)] for k in ("m", "I", "l", "r")}
+    if vals[("planner", "method")] == "numeric" and "b4" in (data.get("shape") or {}):
+        raise ConfigError(f"{pre}[shape] b4 = {vals[('shape', 'b4')]:g} does not apply to [planner] method = "
+                          "\"numeric\" (b4 shapes u(w) of the analytic planner); remove it or use method \"auto\" or "
+                          "\"analytic\"")
     try:
         params = SystemParams(m=p["m"], I=p["I"], l=p["l"], r=p["r"])
-    except FfplanError as e:  # the core's range check; map "m1 (...) must be > 0" to the file's m[1]
-        msg = str(e)
-        hit = _CORE_FIELD.match(msg)
-        if hit:
-            name, idx = hit.group(1), int(hit.group(2))
-            raise ConfigError(f"{pre}[params] {name}[{idx}] = {p[name][idx]:g}: {msg}") from None
-        raise ConfigError(f"{pre}[params]: {msg}") from None
+    except FfplanError as e:  # the core's range check names the field ("m1") and the file has its value
+        where = describe_field(vals, getattr(e, "field", None) or _legacy_field(str(e)))
+        raise ConfigError(f"{pre}{where or '[params]'}: {e}", str(e.code)) from None
     T = vals[("timing", "T_s")]
     if not T > 0:
         raise ConfigError(f"{pre}[timing] T_s must be > 0 s, got {T:g}")
@@ -158,6 +258,7 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
         b4=float(vals[("shape", "b4")]),
         source=source,
         method=str(vals[("planner", "method")]),
+        values=vals,
     )
 
 
@@ -178,6 +279,7 @@ def load_config(path: str | Path) -> Maneuver:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise ConfigError(f"{path}: not a UTF-8 text file (byte {e.start})") from None
+    check_nesting(text, str(path))
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:

@@ -16,7 +16,10 @@ import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-__all__ = ["body_positions", "spacecraft_half_side", "plot_all", "FIGURES", "reach_map_figure", "sensitivity_figure"]
+from . import _core  # noqa: E402
+
+__all__ = ["body_positions", "spacecraft_half_side", "plot_all", "figure_makers", "write_gif", "FIGURES", "reach_map_figure",
+           "sensitivity_figure"]
 
 #: file name -> what it reproduces
 FIGURES = {
@@ -38,10 +41,17 @@ def _e(angle):
 def body_positions(params, theta) -> dict[str, np.ndarray]:
     """Drawing positions (m) for absolute angles theta ((3,) or (N, 3), rad).
 
-    Returns c0, c1, c2 (body CMs), j1, j2 (joints) and ee (end effector), each (2,) or (N, 2),
-    laid out as in the paper's Fig. 1 (l_i: joint i to CM i, r_i: CM i to joint i+1) and shifted
-    so that the system CM, (m0 c0 + m1 c1 + m2 c2) / M, is at the origin.
+    Returns c0, c1, c2 (body CMs), j1, j2 (joints) and ee (end effector), each (2,) or (N, 2), laid out as in
+    the paper's Fig. 1 with the system CM at the origin: ``ffplan.body_positions`` of the core.
     """
+    core = getattr(_core, "body_positions", None)
+    if core is not None:
+        return {k: np.asarray(v) for k, v in core(params, np.asarray(theta, dtype=float)).items()}
+    return _body_positions_fallback(params, theta)
+
+
+def _body_positions_fallback(params, theta) -> dict[str, np.ndarray]:
+    # TODO(core body_positions): remove once ffplan.body_positions is on main (the same layout as simulate.hpp).
     th = np.asarray(theta, dtype=float)
     m, l, r = params.m, params.l, params.r
     e0, e1, e2 = _e(th[..., 0]), _e(th[..., 1]), _e(th[..., 2])
@@ -222,8 +232,10 @@ def fig6_tau1(traj, plan):
                        r"$\tau_1$ (joint 1, upper arm), Eq. 1")
 
 
-def write_gif(params, traj, plan, path, frames=48, fps=12, dpi=80):
-    """Animated GIF of the motion (Pillow writer): the pose, the end-effector trail and the clock."""
+def write_gif(params, traj, plan, path, frames=48, fps=12, dpi=80, on_frame=None):
+    """Animated GIF of the motion (Pillow writer): the pose, the end-effector trail and the clock.
+
+    on_frame, if given, is called once per frame drawn (for a progress bar)."""
     n = len(traj.t)
     idx = np.linspace(0, n - 1, frames).round().astype(int)
     lo, hi = _workspace_limits(params, traj.theta[:: max(1, n // 40)])
@@ -253,22 +265,27 @@ def write_gif(params, traj, plan, path, frames=48, fps=12, dpi=80):
         return []
 
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
-    anim.save(str(path), writer=animation.PillowWriter(fps=fps), dpi=dpi)
+    callback = None if on_frame is None else (lambda i, n: on_frame())
+    anim.save(str(path), writer=animation.PillowWriter(fps=fps), dpi=dpi, progress_callback=callback)
     plt.close(fig)
 
 
-def plot_all(params, plan, traj, out_dir, gif=True, dpi=120) -> list[Path]:
-    """Writes Figs. 2-6 (PNG) and, if gif, motion.gif into out_dir; returns the paths written."""
-    out = Path(out_dir)
-    written = []
-    makers = {
+def figure_makers(params, plan, traj) -> dict:
+    """File name -> a function drawing that figure (Figs. 2-6), for writing them one at a time."""
+    return {
         "fig2_motion.png": lambda: fig2_motion(params, traj, plan),
         "fig3_angles.png": lambda: fig3_angles(traj, plan),
         "fig4_rates.png": lambda: fig4_rates(traj, plan),
         "fig5_tau2_forearm.png": lambda: fig5_tau2(traj, plan),
         "fig6_tau1_upper_arm.png": lambda: fig6_tau1(traj, plan),
     }
-    for name, make in makers.items():
+
+
+def plot_all(params, plan, traj, out_dir, gif=True, dpi=120) -> list[Path]:
+    """Writes Figs. 2-6 (PNG) and, if gif, motion.gif into out_dir; returns the paths written."""
+    out = Path(out_dir)
+    written = []
+    for name, make in figure_makers(params, plan, traj).items():
         fig = make()
         fig.savefig(out / name, dpi=dpi)
         plt.close(fig)

@@ -10,6 +10,7 @@ import pytest
 from conftest import DEG, run_cli
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+TRAJECTORY_FILES = {"trajectory.csv", "trajectory.json", "joint_trajectory.yaml", "attitude.aem"}
 FIGS = ["fig2_motion.png", "fig3_angles.png", "fig4_rates.png", "fig5_tau2_forearm.png", "fig6_tau1_upper_arm.png"]
 
 GOOD_TOML = """\
@@ -78,7 +79,7 @@ def test_example_writes_figures_gif_csv_json(example_run):
     with open(out / "trajectory.csv") as f:
         rows = list(csv.reader(f))
     header, body = rows[0], np.array(rows[1:], dtype=float)
-    assert header[:4] == ["t", "theta0", "theta1", "theta2"] and "tau1" in header and "tau2" in header
+    assert header[:4] == ["t_s", "theta0_rad", "theta1_rad", "theta2_rad"] and "tau1_Nm" in header and "tau2_Nm" in header
     assert body.shape == (501, len(header))
     np.testing.assert_allclose(body[0, 1:4], np.array([10, 40, 45]) * DEG, atol=1e-11)
     np.testing.assert_allclose(body[-1, 1:4], np.array([-45, 60, 70]) * DEG, atol=1e-10)
@@ -100,7 +101,7 @@ def test_plan_config_json_matches_the_example(tmp_path, example_run):
     assert s["verify"]["max_error_rad"] < 1e-7
     assert s["input"]["theta_fin_deg"] == pytest.approx([-45, 60, 70])
     files = [Path(f) for f in s["files"]]
-    assert {f.name for f in files} == set(FIGS) | {"trajectory.csv", "trajectory.json"}
+    assert {f.name for f in files} == set(FIGS) | set(TRAJECTORY_FILES)
     assert all((tmp_path / f).stat().st_size > 0 for f in files)
     ex = json.loads((example_run[0] / "ffplan-out" / "trajectory.json").read_text())
     assert s["plan"]["b"] == pytest.approx(ex["plan"]["b"], rel=1e-14)
@@ -352,23 +353,21 @@ def test_sensitivity_command(tmp_path):
     assert doc["records"][6]["final_attitude_error_deg"] == pytest.approx(55 * 0.1 / 0.9, rel=1e-6)
 
 
-def test_progress_bar():
+def test_progress_bar_only_on_a_terminal(monkeypatch):
     import io
 
-    from ffplan.cli import Progress
+    from ffplan.cli.common import progress
 
-    s = io.StringIO()
-    p = Progress(10, "sweep", delay=0.0, stream=s)
-    for i in range(11):
-        p.update(i)
-    p.close()
-    text = s.getvalue()
-    assert "sweep [" in text and "100%" in text and text.endswith("\n")
-    quiet = io.StringIO()
-    p = Progress(10, "sweep", delay=60.0, stream=quiet)
-    p.update(5)
-    p.close()
-    assert quiet.getvalue() == ""
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    for stream, shown in ((io.StringIO(), False), (Tty(), True)):
+        monkeypatch.setattr("sys.stderr", stream)
+        with progress(10, "sweep") as bar:
+            for _ in range(10):
+                bar.update(1)
+        assert ("sweep" in stream.getvalue()) == shown, stream.getvalue()
 
 
 def test_help_lists_the_new_commands(tmp_path):

@@ -1,0 +1,204 @@
+"""What every command shares: exit codes by error category, the planner call, safe output files, progress bars and
+the check for the optional plotting packages."""
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Callable
+
+from .. import _core
+from ..config import Maneuver, load_config, paper_example
+
+EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, EXIT_UNPLANNABLE = 0, 1, 2, 3
+EXIT_INTERRUPTED = 130
+
+#: exit code of each error category of the core (ffplan.ErrorCategory); a Numerical failure while planning is 3
+EXIT_BY_CATEGORY = {"Input": EXIT_USAGE, "Infeasible": EXIT_UNPLANNABLE, "Numerical": EXIT_RUNTIME}
+
+PLOT_INSTALL = "pip install 'ffplan[plot]'"
+
+
+class Fail(Exception):
+    """A failure the command line reports as one ``error:`` line and an exit code.
+
+    ``error_code`` is the core's ErrorCode name (or None) and ``category`` "Input", "Infeasible", "Numerical",
+    "Usage" or "Output"; both go into the JSON error object of --json.
+    """
+
+    def __init__(self, msg: str, exit_code: int, *, error_code: str | None = None, category: str | None = None):
+        super().__init__(msg)
+        self.exit_code = exit_code
+        self.error_code = error_code
+        self.category = category or {EXIT_USAGE: "Usage", EXIT_RUNTIME: "Output"}.get(exit_code, "Usage")
+
+
+# TODO(core categories): remove this table once ffplan.ErrorCategory and FfplanError.category are on main.
+_FALLBACK_INPUT = {"ParamNotFinite", "MassNotPositive", "InertiaNotPositive", "LengthNegative", "ParamOutOfRange",
+                   "AngleNotFinite", "AngleOutOfRange", "DurationInvalid", "ShapeNotFinite", "TimeNotFinite",
+                   "BranchInvalid", "BoundsInvalid", "ToleranceInvalid", "DegenerateCoupling", "MountNotAtCM"}
+_FALLBACK_NUMERICAL = {"SolverFailure", "NoConvergence", "SingularJacobian"}
+
+
+def category(e: _core.FfplanError) -> str:
+    """The error category of a core error: "Input", "Infeasible" or "Numerical" (``e.category``)."""
+    cat = getattr(e, "category", None)
+    if cat is not None:
+        return getattr(cat, "name", str(cat).rsplit(".", 1)[-1])
+    code = str(e.code)
+    return "Input" if code in _FALLBACK_INPUT else "Numerical" if code in _FALLBACK_NUMERICAL else "Infeasible"
+
+
+def core_failure(m: Maneuver | None, e: _core.FfplanError, doing: str = "planning") -> Fail:
+    """A core error as a Fail with the exit code of its category: Input 2; Infeasible 3; Numerical 3 while planning
+    (no plan was found) and 1 elsewhere (a check or simulation failed). The message names the file's field and
+    value when the core names one (``e.field``), e.g. ``my.toml: [params] l[2] = 0: ...``."""
+    cat = category(e)
+    code = str(e.code)
+    src = f"{m.source}: " if m is not None else ""
+    where = m.describe_field(getattr(e, "field", None)) if m is not None else None
+    planning = doing == "planning"
+    if where is not None:
+        msg = f"{src}{where}: {e}"
+    elif cat == "Input":
+        msg = f"{src}bad value ({code}): {e}"
+    elif cat == "Infeasible" or planning:
+        msg = f"{src}cannot plan this goal ({code}): {e}"
+    else:
+        msg = f"{src}{doing} failed ({code}): {e}"
+    exit_code = EXIT_UNPLANNABLE if planning and cat == "Numerical" else EXIT_BY_CATEGORY[cat]
+    return Fail(msg, exit_code, error_code=code, category=cat)
+
+
+def plan_maneuver(m: Maneuver):
+    """The plan of a maneuver (the core's front door: method auto / analytic / numeric); Fail on refusal."""
+    try:
+        if m.method == "numeric":
+            return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, method="numeric")
+        return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, m.b4, method=m.method)
+    except _core.FfplanError as e:
+        raise core_failure(m, e) from None
+
+
+def maneuver(args) -> tuple[Maneuver, str]:
+    """The maneuver of --config, or the paper's example without it; and a title for the report."""
+    if getattr(args, "config", None) is None:
+        return paper_example(), "paper example (Section IV, Table 1)"
+    return load_config(args.config), f"maneuver {args.config}"
+
+
+def require_plotting() -> None:
+    """Fail (exit 2, one line saying what to install) when matplotlib or pillow is missing."""
+    missing = []
+    for module, package in (("matplotlib", "matplotlib"), ("PIL", "pillow")):
+        try:
+            __import__(module)
+        except ImportError:
+            missing.append(package)
+    if missing:
+        raise Fail(f"figures need {' and '.join(missing)}, which {'is' if len(missing) == 1 else 'are'} not installed: "
+                   f"{PLOT_INSTALL} (or pass --no-figures)", EXIT_USAGE, category="Usage")
+
+
+def progress(total: int, desc: str):
+    """A tqdm progress bar on stderr, shown only when stderr is a terminal (a no-op object otherwise)."""
+    try:
+        from tqdm import tqdm
+    except ImportError:  # tqdm missing: no bar
+        return _NoBar()
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False,
+                dynamic_ncols=True)
+
+
+class _NoBar:
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pass
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+class OutputDir:
+    """The --out folder: every file is written to a temporary file in the folder and renamed over its name
+    (os.replace), so a reader never sees half a file and a symbolic link at the name is refused, never followed.
+    Files that existed before are listed by ``report_replaced`` on stderr."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self.written: list[Path] = []
+        self.replaced: list[Path] = []
+
+    def check(self) -> None:
+        """Fail early (exit 2) when --out names something that is not a folder."""
+        p = self.path
+        if p.is_symlink() and not p.exists():
+            raise Fail(f"--out {p}: is a dangling symbolic link, not a folder", EXIT_USAGE)
+        if p.exists() and not p.is_dir():
+            raise Fail(f"--out {p}: is a file, not a folder", EXIT_USAGE)
+
+    def _mkdir(self) -> None:
+        self.check()
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise Fail(f"cannot write to {self.path}: {e.strerror or e}", EXIT_RUNTIME) from None
+
+    def write(self, name: str, produce: Callable[[Path], None]) -> Path:
+        """Writes file ``name`` with produce(temporary path) (the temporary name ends like ``name``)."""
+        self._mkdir()
+        dest = self.path / name
+        if dest.is_symlink():
+            raise Fail(f"{dest}: is a symbolic link; ffplan does not write through links (remove it or choose "
+                       "another --out)", EXIT_USAGE)
+        if dest.exists() and not dest.is_file():
+            raise Fail(f"{dest}: exists and is not a regular file", EXIT_USAGE)
+        existed = dest.exists()
+        try:
+            fd, tmp = tempfile.mkstemp(dir=self.path, prefix=f".{name}.", suffix=Path(name).suffix)
+        except OSError as e:
+            raise Fail(f"cannot write to {self.path}: {e.strerror or e}", EXIT_RUNTIME) from None
+        os.close(fd)
+        tmp_path = Path(tmp)
+        try:
+            produce(tmp_path)
+            os.chmod(tmp_path, 0o666 & ~_umask())
+            os.replace(tmp_path, dest)
+        except OSError as e:
+            raise Fail(f"cannot write {dest}: {e.strerror or e}", EXIT_RUNTIME) from None
+        finally:
+            if tmp_path.exists():
+                tmp_path.unlink()
+        if existed:
+            self.replaced.append(dest)
+        self.written.append(dest)
+        return dest
+
+    def write_text(self, name: str, text: str) -> Path:
+        return self.write(name, lambda p: p.write_text(text, encoding="utf-8", newline=""))
+
+    def save_figure(self, name: str, fig, dpi: int) -> Path:
+        import matplotlib.pyplot as plt
+
+        try:
+            return self.write(name, lambda p: fig.savefig(p, dpi=dpi))
+        finally:
+            plt.close(fig)
+
+    def report_replaced(self) -> None:
+        if self.replaced:
+            names = ", ".join(p.name for p in self.replaced)
+            print(f"note: replaced {len(self.replaced)} existing file{'s' if len(self.replaced) > 1 else ''} in "
+                  f"{self.path}/: {names}", file=sys.stderr)

@@ -1,0 +1,129 @@
+"""``ffplan plan --config FILE``: plan, check and draw a maneuver file; write the trajectory and its exports."""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .. import _core, export
+from ..config import Maneuver, load_config
+from . import format as fmt
+from .args import EPILOG, add_outputs
+from .common import EXIT_OK, EXIT_USAGE, Fail, OutputDir, core_failure, plan_maneuver, progress, \
+    require_plotting
+from .reach import PAPER_B4_BOUNDS, general_reach
+
+#: the trajectory and its exports (in --out)
+TRAJECTORY_FILES = ("trajectory.csv", "trajectory.json", "joint_trajectory.yaml", "attitude.aem")
+
+
+def register(sub) -> None:
+    pp = sub.add_parser("plan", help="plan the maneuver of a TOML file (see config-example)",
+                        description=fmt.wrap("Plan, check and draw the maneuver described by a TOML file with sections "
+                        "[params] m, I, l, r; [start] theta_deg; [goal] theta_deg; [timing] T_s; [shape] b4 "
+                        "(optional, default 1; analytic planner only); [planner] method (optional: auto, analytic or "
+                        "numeric). r[0] is the mount point r0: 0 is the paper's CM mount, r0 > 0 plans with the general "
+                        "transform, and with method auto the numeric planner takes over where the analytic one "
+                        "refuses; the summary says which made the plan. Start from `ffplan config-example > my.toml` "
+                        "or `ffplan config-example offset_mount > my.toml`."),
+                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    pp.add_argument("--config", metavar="FILE.toml", type=Path, required=True, help="the maneuver file")
+    add_outputs(pp, trajectory=True)
+    pp.set_defaults(run=run)
+
+
+def run(args) -> int:
+    out = OutputDir(args.out)
+    out.check()
+    if not args.no_figures:
+        require_plotting()
+    m = load_config(args.config)
+    return run_maneuver(m, out, args, title=f"maneuver {args.config}")
+
+
+def example_reach(m: Maneuver) -> dict | None:
+    """The exact reachable interval (b4 in the paper's range) and the goal's b4 interval (unbounded); None where
+    the core cannot say (the plan itself reports its own failures)."""
+    try:
+        if m.params.r[0] > 0:
+            R, iv = general_reach(m, PAPER_B4_BOUNDS)
+            return {"b4_bounds": list(PAPER_B4_BOUNDS), "general": True, "reachable": fmt.greach_doc(R),
+                    "b4_interval": fmt.gb4_doc(iv)}
+        R = _core.reachable_attitudes(m.params, m.theta_in, m.theta_fin[1], m.theta_fin[2], PAPER_B4_BOUNDS)
+        iv = _core.b4_interval(m.params, m.theta_in, m.theta_fin, None)
+    except _core.FfplanError:
+        return None
+    doc = {"b4_bounds": list(PAPER_B4_BOUNDS), "reachable": fmt.reach_doc(R, 4), "b4_interval": fmt.interval_doc(iv)}
+    if R is not None:
+        doc["physical_bound_deg"] = [float(fmt.deg(R.bound_lo)), float(fmt.deg(R.bound_hi))]
+    return doc
+
+
+def _export_trajectory(pl, args, uniform):
+    """The trajectory of the exports: at --rate HZ (last sample at T) or the uniform --samples."""
+    if args.rate is None:
+        return uniform
+    try:
+        return export.sample_at_rate(pl, args.rate)
+    except ValueError as e:
+        raise Fail(f"--rate: {e}", EXIT_USAGE) from None
+
+
+def _trajectory_json(summary: dict, traj, rate) -> str:
+    doc = dict(summary)
+    doc["units"] = {"t": "s", "theta": "rad", "theta_dot": "rad/s", "theta_ddot": "rad/s^2", "q": "rad",
+                    "q_dot": "rad/s", "q_ddot": "rad/s^2", "tau": "N m", "u": "kg m^2 rad", "v": "kg m^2", "w": "rad",
+                    "h": "1"}
+    doc["sampling"] = {"rate_hz": rate, "n": len(traj.t)}
+    doc["trajectory"] = {k: np.asarray(v).tolist() for k, v in traj.as_dict().items()}
+    return json.dumps(doc, indent=1) + "\n"
+
+
+def write_outputs(m: Maneuver, pl, uniform, summary: dict, out: OutputDir, args) -> list[Path]:
+    """The trajectory files, then (unless --no-figures) Figs. 2-6 and the GIF, each written atomically."""
+    traj = _export_trajectory(pl, args, uniform)
+    epoch = args.epoch or export.DEFAULT_EPOCH
+    out.write_text("trajectory.csv", export.csv_text(traj))
+    out.write_text("trajectory.json", _trajectory_json(summary, traj, args.rate))
+    out.write_text("joint_trajectory.yaml", export.ros_joint_trajectory_yaml(traj))
+    out.write_text("attitude.aem", export.aem_text(traj, epoch=epoch, comment=f"maneuver {m.source}, T = {m.T:g} s"))
+    if args.no_figures:
+        return list(out.written)
+    from .. import figures  # matplotlib only when drawing
+
+    makers = figures.figure_makers(m.params, pl, uniform)
+    frames = 48
+    bar = progress(len(makers) + (frames if not args.no_gif else 0), "figures")
+    try:
+        for name, make in makers.items():
+            out.save_figure(name, make(), dpi=120)
+            bar.update(1)
+        if not args.no_gif:
+            out.write("motion.gif", lambda p: figures.write_gif(m.params, uniform, pl, p, frames=frames,
+                                                                on_frame=lambda: bar.update(1)))
+    finally:
+        bar.close()
+    return [p for p in out.written if p.suffix in (".png", ".gif")] + \
+        [p for p in out.written if p.suffix not in (".png", ".gif")]
+
+
+def run_maneuver(m: Maneuver, out: OutputDir, args, *, title: str, rtol: float = 1e-10, atol: float = 1e-12) -> int:
+    """Plan m, check it with CVODE, write the outputs into out and print the summary (or JSON)."""
+    pl = plan_maneuver(m)
+    uniform = pl.sample(np.linspace(0.0, pl.T, args.samples))
+    pk = pl.peaks(4001)
+    try:
+        chk = _core.verify_attitude(m.params, pl, rtol=rtol, atol=atol)
+    except _core.FfplanError as e:
+        raise core_failure(m, e, "the CVODE check") from None
+    summary = fmt.summary_doc(m, pl, pk, chk, rtol, atol, example_reach(m))
+    files = write_outputs(m, pl, uniform, summary, out, args)
+    if args.json:
+        summary["files"] = [str(f) for f in files]
+        print(json.dumps(summary, indent=1))
+    else:
+        fmt.print_summary(summary, title, files, out.path)
+    out.report_replaced()
+    return EXIT_OK
