@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from .. import _core
@@ -23,7 +24,7 @@ from ..config import ConfigError
 from . import config_example, example, plan, reach, sensitivity
 from . import format as fmt
 from .args import EPILOG, JSON_ERRORS, Parser
-from .common import EXIT_INTERRUPTED, EXIT_USAGE, Fail
+from .common import EXIT_INTERRUPTED, EXIT_RUNTIME, EXIT_USAGE, Fail
 
 __all__ = ["main", "build_parser"]
 
@@ -77,6 +78,9 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(e, as_json)
     except KeyboardInterrupt:
         return _fail(Fail("interrupted", EXIT_INTERRUPTED, category="Interrupted"), as_json)
+    except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_RUNTIME
 
 
 if __name__ == "__main__":

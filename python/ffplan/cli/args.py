@@ -90,8 +90,8 @@ def finite_range(lo: float, hi: float, what: str) -> tuple[float, float]:
     if not lo < hi:
         raise Fail(f"{what}: the lower bound must be below the upper one, got {lo:g} and {hi:g}", EXIT_USAGE)
     if not math.isfinite(2.0 * (hi - lo)):
-        raise Fail(f"{what}: the range {lo:g} .. {hi:g} is too wide (its width {hi - lo:g} overflows a double); keep "
-                   "it below 8e307", EXIT_USAGE)
+        raise Fail(f"{what}: the range {lo:g} .. {hi:g} is too wide: its width must stay below 8e307 (a double "
+                   "overflows beyond 1.8e308)", EXIT_USAGE)
     return lo, hi
 
 

@@ -46,6 +46,8 @@ def at_text(a: dict) -> str:
 
 
 def print_files(files: list[Path], out: Path) -> None:
+    if not files:
+        return
     print(f"  wrote {len(files)} file{'s' if len(files) != 1 else ''} to {out}/:")
     for f in files:
         print(f"    {f.name}")

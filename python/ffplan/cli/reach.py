@@ -107,7 +107,7 @@ def b4_grid(bounds, curves_lo, curves_hi, step):
         vals += [x for x in bounds if math.isfinite(x)]
     if not vals:
         vals = [-1.0, 1.0]
-    lo, hi = min(vals), max(vals)
+    lo, hi = float(min(vals)), float(max(vals))
     if bounds is not None and all(math.isfinite(x) for x in bounds):  # the bounded box, and a little beyond
         lo, hi = min(lo, bounds[0]), max(hi, bounds[1])
     if hi > lo:
@@ -116,7 +116,7 @@ def b4_grid(bounds, curves_lo, curves_hi, step):
     lo, hi = lo - pad, hi + pad
     if step is None:
         step = (hi - lo) / 400.0
-    n = (hi - lo) / step
+    n = float(hi - lo) / step
     if not n < MAX_GRID:
         raise Fail(f"--b4-step {step:g} gives {n:.4g} rows over [{lo:.4g}, {hi:.4g}]: at most {MAX_GRID}", EXIT_USAGE)
     return lo + step * np.arange(int(math.floor(n)) + 1)
@@ -209,7 +209,7 @@ def run_cm(m: Maneuver, out: OutputDir, *, degrees: list[int], bounds, theta0_st
     b_lo_deg, b_hi_deg = fmt.deg(bound[0]), fmt.deg(bound[1])
     pad = 0.06 * (b_hi_deg - b_lo_deg)
     x0, x1 = b_lo_deg - pad, b_hi_deg + pad
-    n_x = (x1 - x0) / theta0_step_deg + 1
+    n_x = float(x1 - x0) / theta0_step_deg + 1
     if not n_x <= MAX_GRID:
         raise Fail(f"--theta0-step-deg {theta0_step_deg:g} gives {n_x:.4g} columns over [{x0:.4g}, {x1:.4g}] deg: "
                    f"at most {MAX_GRID}", EXIT_USAGE)
