@@ -385,3 +385,312 @@ def test_huge_and_endless_config_files_are_refused_quickly(tmp_path):
     assert_clean_failure(res, 2, "larger than 1024 KiB")
     res = run_cli(["plan", "--config", "/dev/zero"], cwd=tmp_path, timeout=30)  # endless: must not hang or eat memory
     assert_clean_failure(res, 2, "larger than 1024 KiB")
+
+
+# ---- issue 17, items 6-10: the families of inputs behind each escape ---------------------------------------------
+
+import math  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from ffplan.cli import build_parser, main  # noqa: E402
+
+
+def run_main(argv, capsys, monkeypatch, tmp_path):
+    """The CLI in this process (fast, for the parser-level families): exit code, stdout, stderr."""
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = main(argv)
+    except SystemExit as e:  # argparse
+        code = e.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@settings(max_examples=300, deadline=None)
+@given(x=st.floats(allow_nan=False, allow_infinity=False), notation=st.sampled_from(["repr", "e", "E", "f"]))
+def test_numeric_options_take_any_finite_float_notation(x, notation):
+    text = {"repr": repr(x), "e": f"{x:.17e}", "E": f"{x:.17E}", "f": f"{x:.17f}"}[notation]
+    args = build_parser().parse_args(["reach", "--b4-min", text, "--b4-max", text])  # "-1e300" is a value
+    assert args.b4_min == float(text) and args.b4_max == float(text)
+    args = build_parser().parse_args(["reach", f"--b4-min={text}"])
+    assert args.b4_min == float(text)
+
+
+NOT_FINITE = ["nan", "-nan", "NaN", "inf", "-inf", "Infinity", "-Infinity", "1e999", "-1e999", "1e309", "-2e308"]
+NOT_NUMBERS = ["0x10", "1e", "--", "one", "1,5", "", "-", "-e5"]
+
+
+@pytest.mark.parametrize("opt", ["--b4-min", "--b4-max", "--theta0-step-deg", "--b4-step"])
+@pytest.mark.parametrize("text", NOT_FINITE + NOT_NUMBERS)
+def test_numeric_options_refuse_non_finite_and_non_numbers(opt, text, capsys, monkeypatch, tmp_path):
+    code, out, err = run_main(["reach", opt, text], capsys, monkeypatch, tmp_path)
+    assert code == 2 and "Traceback" not in err, err
+    assert err.strip().splitlines()[-1].startswith("error: ") and (opt in err or "expected one argument" in err)
+    assert not (tmp_path / "ffplan-out").exists()
+
+
+@pytest.mark.parametrize("lo,hi", [(-1.7e308, 1.7e308), (-1e308, 1e308), (-9e307, 9e307), (-1.7976931348623157e308, 0),
+                                   (0, 1.7976931348623157e308)])
+def test_b4_ranges_whose_width_overflows_are_refused(lo, hi, capsys, monkeypatch, tmp_path):
+    assert not math.isfinite(2 * (hi - lo))
+    for argv in (["reach", f"--b4-min={lo!r}", f"--b4-max={hi!r}"], ["reach", "--b4-min", repr(lo), "--b4-max", repr(hi)]):
+        code, out, err = run_main(argv, capsys, monkeypatch, tmp_path)
+        assert code == 2, err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and "too wide" in lines[0], err
+
+
+def test_huge_negative_b4_bounds_plan_the_map(tmp_path):
+    res = run_cli(["reach", "--b4-min", "-1e300", "--b4-max", "1e300", "--json", "--no-figures"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert doc["input"]["b4_bounds"] == [-1e300, 1e300]
+    assert all(math.isfinite(x) for x in doc["map"]["b4"][:2])
+
+
+def nested(depth, leaf="1.0"):
+    return "[" * depth + leaf + "]" * depth
+
+
+DEEP_FILES = [
+    ("m 500 deep", edit("m = [40.0, 4.0, 3.0]", "m = " + nested(500)), "[params] m"),
+    ("m 5 deep", edit("m = [40.0, 4.0, 3.0]", "m = " + nested(5)), "[params] m"),
+    ("theta 5000 deep", edit("theta_deg = [10.0, 40.0, 45.0]", "theta_deg = " + nested(5000)), "[start] theta_deg"),
+    ("T_s 500 deep", edit("T_s = 10.0", "T_s = " + nested(500)), "[timing] T_s"),
+    ("inline tables 500 deep", edit("b4 = 1.0", "b4 = " + "{a = " * 500 + "1" + "}" * 500), "[shape] b4"),
+    ("mixed 500 deep", edit("l = [0.5, 0.5, 0.5]", "l = " + "[{a = " * 250 + "1" + "}]" * 250), "[params] l"),
+    ("deep in a new section", GOOD_TOML + "[extra]\nx = " + nested(800) + "\n", "[extra] x"),
+]
+
+
+@pytest.mark.parametrize("label,text,needle", DEEP_FILES, ids=[d[0] for d in DEEP_FILES])
+def test_deeply_nested_files_name_the_key(label, text, needle, capsys, monkeypatch, tmp_path):
+    (tmp_path / "deep.toml").write_text(text)
+    for command in (["plan", "--config", "deep.toml"], ["reach", "--config", "deep.toml"],
+                    ["sensitivity", "--config", "deep.toml"]):
+        code, out, err = run_main(command, capsys, monkeypatch, tmp_path)
+        assert code == 2, err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: deep.toml: ") and needle in lines[0], err
+        assert "nested more than" in lines[0]
+
+
+def test_deep_file_as_a_user_runs_it(tmp_path):
+    (tmp_path / "deep.toml").write_text(edit("m = [40.0, 4.0, 3.0]", "m = " + nested(500)))
+    for command in ("plan", "reach", "sensitivity"):
+        res = run_cli([command, "--config", "deep.toml"], cwd=tmp_path)
+        assert_clean_failure(res, 2, "deep.toml", "[params] m", "nested more than")
+
+
+@pytest.mark.parametrize("depth", [1, 2, 3, 4, 5, 6, 40])
+def test_nesting_limit_is_exact_and_brackets_in_strings_or_comments_do_not_count(depth, capsys, monkeypatch, tmp_path):
+    from ffplan.config import MAX_NESTING, ConfigError, check_nesting
+
+    text = "[params]\nm = " + nested(depth) + '  # ]]]] [[[[[[[[[[ \nx = "[[[[[[[[[[" \ny = \'[[[[[[[[\'\n' + \
+        'z = """\n[[[[[[[[[\n"""\n[[goal]]\n'
+    if depth > MAX_NESTING:
+        with pytest.raises(ConfigError, match=r"\[params\] m: arrays nested more than"):
+            check_nesting(text, "f.toml")
+    else:
+        check_nesting(text, "f.toml")
+    if 1 < depth <= MAX_NESTING:  # nested arrays that the scan lets through are refused by the type check
+        (tmp_path / "n.toml").write_text(edit("m = [40.0, 4.0, 3.0]", "m = [" + nested(depth - 1) + ", 4.0, 3.0]"))
+        code, out, err = run_main(["plan", "--config", "n.toml"], capsys, monkeypatch, tmp_path)
+        assert code == 2 and "[params] m[0] must be a number, got an array" in err, err
+
+
+@pytest.mark.parametrize("b4", ["77.0", "1.0", "0", "-1e300"])
+def test_b4_with_the_numeric_method_is_an_error(b4, tmp_path):
+    from ffplan.config import ConfigError, parse_config
+    import tomllib
+
+    text = edit("b4 = 1.0", f"b4 = {b4}") + '[planner]\nmethod = "numeric"\n'
+    with pytest.raises(ConfigError, match=r"\[shape\] b4 = .* does not apply to \[planner\] method = \"numeric\""):
+        parse_config(tomllib.loads(text), "n.toml")
+    for method in ("auto", "analytic"):  # b4 applies to these
+        parse_config(tomllib.loads(text.replace('"numeric"', f'"{method}"')), "n.toml")
+    parse_config(tomllib.loads(edit("[shape]\nb4 = 1.0\n", "") + '[planner]\nmethod = "numeric"\n'), "n.toml")
+
+
+def test_b4_with_the_numeric_method_as_a_user_runs_it(tmp_path):
+    (tmp_path / "n.toml").write_text(edit("b4 = 1.0", "b4 = 77.0") + '[planner]\nmethod = "numeric"\n')
+    res = run_cli(["plan", "--config", "n.toml", "--no-figures"], cwd=tmp_path)
+    assert_clean_failure(res, 2, "n.toml", "[shape] b4 = 77", "numeric")
+
+
+OUTPUT_NAMES = sorted(["trajectory.csv", "trajectory.json", "joint_trajectory.yaml", "attitude.aem"])
+
+
+@pytest.mark.parametrize("name", OUTPUT_NAMES)
+@pytest.mark.parametrize("dangling", [False, True])
+def test_outputs_never_follow_a_symlink(name, dangling, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    target = tmp_path / "precious.txt"
+    if not dangling:
+        target.write_text("keep me")
+    (out / name).symlink_to(target)
+    res = run_cli(["example", "--no-figures", "--out", "out"], cwd=tmp_path)
+    assert_clean_failure(res, 2, f"out/{name}", "symbolic link")
+    assert (out / name).is_symlink()
+    assert (target.read_text() == "keep me") if not dangling else not target.exists()
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporary file left
+
+
+def test_outputs_are_replaced_atomically_and_said_so(tmp_path):
+    res = run_cli(["example", "--no-figures", "--samples", "11"], cwd=tmp_path)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    out = tmp_path / "ffplan-out"
+    inode = {n: (out / n).stat().st_ino for n in OUTPUT_NAMES}
+    res = run_cli(["example", "--no-figures", "--samples", "21"], cwd=tmp_path)
+    assert res.returncode == 0
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("note: replaced 4 existing files in ffplan-out/")
+    assert all(n in lines[0] for n in OUTPUT_NAMES)
+    for n in OUTPUT_NAMES:  # a new file renamed over the old name, not the old one rewritten in place
+        assert (out / n).stat().st_ino != inode[n], n
+        assert oct((out / n).stat().st_mode & 0o777) == oct(0o666 & ~current_umask())
+    assert len((out / "trajectory.csv").read_text().splitlines()) == 22
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def current_umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@pytest.mark.parametrize("command", [["example"], ["plan", "--config", "m.toml"], ["reach"], ["sensitivity"]])
+@pytest.mark.parametrize("out,needle", [("", "empty name"), ("  ", "empty name"), ("afile", "is a file, not a folder"),
+                                        ("alink", "is a file, not a folder"), ("dangling", "dangling symbolic link")])
+def test_bad_out_folders(command, out, needle, capsys, monkeypatch, tmp_path):
+    (tmp_path / "m.toml").write_text(GOOD_TOML)
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "alink").symlink_to(tmp_path / "afile")
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    code, stdout, err = run_main([*command, "--out", out], capsys, monkeypatch, tmp_path)
+    assert code == 2, err
+    assert err.strip().splitlines()[-1].startswith("error: ") and needle in err
+    assert (tmp_path / "afile").read_text() == "x" and not (tmp_path / "nowhere").exists()
+
+
+def _core_category(fn):
+    """The category the core gives a failure (None before the core has categories)."""
+    import ffplan
+
+    try:
+        fn()
+    except ffplan.FfplanError as e:
+        cat = getattr(e, "category", None)
+        return None if cat is None else getattr(cat, "name", str(cat).rsplit(".", 1)[-1])
+    raise AssertionError("no error")
+
+
+BAD_VALUES = [  # (label, edit of the file, needles): values the core refuses; exit 2 whatever the code
+    ("degenerate coupling", ("l = [0.5, 0.5, 0.5]", "l = [0.5, 0.5, 0.0]"), ["DegenerateCoupling"], ("l", 2, "0")),
+    ("negative mass", ("m = [40.0, 4.0, 3.0]", "m = [40.0, 4.0, -3.0]"), ["m2"], ("m", 2, "-3")),
+    ("huge mass", ("m = [40.0, 4.0, 3.0]", "m = [40.0, 4e13, 3.0]"), ["m1"], ("m", 1, "4e+13")),
+    ("huge angle", ("theta_deg = [10.0, 40.0, 45.0]", "theta_deg = [10.0, 4e6, 45.0]"), [], ("theta_in", 1, "4e+06")),
+    ("huge duration", ("T_s = 10.0", "T_s = 1e12"), [], ("T", None, "1e+12")),
+]
+
+
+@pytest.mark.parametrize("label,change,needles,field", BAD_VALUES, ids=[b[0] for b in BAD_VALUES])
+def test_bad_values_exit_2_naming_field_and_value(label, change, needles, field, tmp_path):
+    (tmp_path / "bad.toml").write_text(edit(*change))
+    res = run_cli(["plan", "--config", "bad.toml", "--no-figures"], cwd=tmp_path)
+    line = assert_clean_failure(res, 2, "bad.toml", *needles)
+    import ffplan
+
+    if hasattr(ffplan, "ErrorCategory"):  # the core names the field: the file's key, index and value
+        key = {"l": "[params] l", "m": "[params] m", "theta_in": "[start] theta_deg", "T": "[timing] T_s"}[field[0]]
+        where = key + ("" if field[1] is None else f"[{field[1]}]") + f" = {field[2]}"
+        assert where in line, (where, line)
+
+
+def test_exit_codes_follow_the_core_category(tmp_path):
+    import ffplan
+
+    p = ffplan.SystemParams.paper_example()
+    cases = [  # (file edit, the same failure through the Python API)
+        (("theta_deg = [-45.0, 60.0, 70.0]", "theta_deg = [-100.0, 60.0, 70.0]"),
+         lambda: ffplan.plan(p, np.radians([10, 40, 45]), np.radians([-100, 60, 70]), 10.0, 1.0)),
+        (("l = [0.5, 0.5, 0.5]", "l = [0.5, 0.5, 0.0]"),
+         lambda: ffplan.plan(ffplan.SystemParams(p.m, p.I, [0.5, 0.5, 0.0], p.r), np.radians([10, 40, 45]),
+                             np.radians([-45, 60, 70]), 10.0, 1.0)),
+    ]
+    for (old, new), fn in cases:
+        cat = _core_category(fn)
+        (tmp_path / "c.toml").write_text(edit(old, new))
+        res = run_cli(["plan", "--config", "c.toml", "--no-figures", "--json"], cwd=tmp_path)
+        doc = json.loads(res.stdout)
+        assert set(doc) == {"error", "code", "category", "exit_code"}
+        assert doc["exit_code"] == res.returncode and res.stderr.strip() == f"error: {doc['error']}"
+        if cat is not None:
+            assert doc["category"] == cat
+        assert res.returncode == {"Input": 2, "Infeasible": 3, "Numerical": 3}[doc["category"]]
+
+
+@pytest.mark.parametrize("argv,code,category", [
+    (["plan", "--config", "nope.toml", "--json"], 2, "Input"),
+    (["reach", "--b4-min", "nan", "--json"], 2, "Usage"),
+    (["reach", "--b4-min", "5", "--b4-max", "1", "--json"], 2, "Usage"),
+    (["example", "--json", "--out", ""], 2, "Usage"),
+])
+def test_json_failures_print_a_json_error_object(argv, code, category, tmp_path):
+    res = run_cli(argv, cwd=tmp_path)
+    assert res.returncode == code and "Traceback" not in res.stderr
+    doc = json.loads(res.stdout)
+    assert doc["exit_code"] == code and doc["category"] == category and doc["error"]
+    assert res.stderr.strip().splitlines()[-1] == f"error: {doc['error']}"
+
+
+# ---- issue 13, item 3: matplotlib and pillow are optional ---------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def no_plot_env(tmp_path_factory):
+    """An environment in which matplotlib and PIL cannot be imported (a sitecustomize shim)."""
+    shim = tmp_path_factory.mktemp("shim")
+    (shim / "sitecustomize.py").write_text("import sys\nsys.modules['matplotlib'] = None\nsys.modules['PIL'] = None\n")
+    env = dict(os.environ, PYTHONPATH=str(shim), MPLBACKEND="Agg")
+    return env
+
+
+def run_without_plotting(args, env, cwd):
+    return subprocess.run([sys.executable, "-m", "ffplan", *args], cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_the_shim_hides_matplotlib(no_plot_env, tmp_path):
+    res = subprocess.run([sys.executable, "-c", "import ffplan, ffplan.cli, ffplan.export\nimport matplotlib"],
+                         env=no_plot_env, capture_output=True, text=True)
+    assert res.returncode != 0 and "matplotlib" in res.stderr  # ffplan itself imports fine, matplotlib does not
+
+
+@pytest.mark.parametrize("command", [["example"], ["plan", "--config", "m.toml"], ["reach"], ["sensitivity"],
+                                     ["example", "--json"]])
+def test_figures_without_matplotlib_say_what_to_install(command, no_plot_env, tmp_path):
+    (tmp_path / "m.toml").write_text(GOOD_TOML)
+    res = run_without_plotting(command, no_plot_env, tmp_path)
+    assert_clean_failure(res, 2, "pip install 'ffplan[plot]'", "--no-figures")
+    assert not (tmp_path / "ffplan-out").exists()
+
+
+@pytest.mark.parametrize("command,files", [
+    (["plan", "--config", "m.toml", "--json"], {"trajectory.csv", "trajectory.json", "joint_trajectory.yaml",
+                                                "attitude.aem"}),
+    (["reach", "--json"], {"reach_map.csv"}),
+    (["sensitivity", "--json"], set()),
+])
+def test_commands_without_figures_work_without_matplotlib(command, files, no_plot_env, tmp_path):
+    (tmp_path / "m.toml").write_text(GOOD_TOML)
+    res = run_without_plotting([*command, "--no-figures"], no_plot_env, tmp_path)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert {Path(f).name for f in doc["files"]} == files
+    assert all((tmp_path / f).stat().st_size > 0 for f in doc["files"])
