@@ -70,13 +70,13 @@ class Column(NamedTuple):
 def _columns() -> list[Column]:
     cols = [Column("t_s", "t", None, "time from the start of the maneuver, s")]
     bodies = ("spacecraft", "upper arm (link 1)", "forearm (link 2)")
-    for suffix, unit, what in (("", "rad", "absolute angle of the {} (inertial x axis to its body axis)"),
+    for suffix, unit, what in (("", "rad", "absolute angle of the {} (inertial x axis to its body axis), rad"),
                                ("_dot", "rad_s", "rate of theta{j}, rad/s"),
                                ("_ddot", "rad_s2", "acceleration of theta{j}, rad/s^2")):
         for j in range(3):
             cols.append(Column(f"theta{j}{suffix}_{unit}", f"theta{suffix}", j, what.format(bodies[j], j=j)))
-    joint = ("q1 = theta1 - theta0 (joint 1, spacecraft to upper arm)", "q2 = theta2 - theta1 (joint 2, upper arm "
-             "to forearm)")
+    joint = ("q1 = theta1 - theta0 (joint 1, spacecraft to upper arm), rad", "q2 = theta2 - theta1 (joint 2, upper "
+             "arm to forearm), rad")
     for suffix, unit, what in (("", "rad", "{}"), ("_dot", "rad_s", "rate of q{j}, rad/s"),
                                ("_ddot", "rad_s2", "acceleration of q{j}, rad/s^2")):
         for j in range(2):
