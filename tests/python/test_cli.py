@@ -694,3 +694,31 @@ def test_commands_without_figures_work_without_matplotlib(command, files, no_plo
     doc = json.loads(res.stdout)
     assert {Path(f).name for f in doc["files"]} == files
     assert all((tmp_path / f).stat().st_size > 0 for f in doc["files"])
+
+
+@pytest.mark.parametrize("max_error,theta0_shift,needle", [
+    (1.556, 0.0, "CVODE check of Eq. 4"),     # issue 17 item 2: the check itself reports a large error
+    (float("nan"), 0.0, "CVODE check of Eq. 4"),
+    (2e-9, 0.0541, "CVODE attitude at T misses the goal"),   # issue 17 item 1: a plan that misses its goal
+    (2e-9, -2e-6, "CVODE attitude at T misses the goal"),
+])
+def test_a_failed_plan_check_is_exit_1_not_0(max_error, theta0_shift, needle, capsys, monkeypatch, tmp_path):
+    import ffplan
+    from types import SimpleNamespace
+
+    real = ffplan._core.verify_attitude
+
+    def fake(params, plan, **kw):
+        chk = real(params, plan, **kw)
+        return SimpleNamespace(max_error=max_error, final_error=chk.final_error, steps=chk.steps,
+                               rhs_evals=chk.rhs_evals, theta0_final=chk.theta0_final + theta0_shift)
+
+    monkeypatch.setattr(ffplan._core, "verify_attitude", fake)
+    code, out, err = run_main(["example", "--no-figures", "--samples", "11"], capsys, monkeypatch, tmp_path)
+    assert code == 1, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: paper_example.toml: plan check failed: ") and needle in lines[0]
+    assert (tmp_path / "ffplan-out" / "trajectory.csv").exists()  # kept for inspection
+    monkeypatch.setattr(ffplan._core, "verify_attitude", real)
+    code, out, err = run_main(["example", "--no-figures", "--samples", "11"], capsys, monkeypatch, tmp_path)
+    assert code == 0 and "plan check" not in err

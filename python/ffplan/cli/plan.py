@@ -11,9 +11,12 @@ from .. import _core, export
 from ..config import Maneuver, load_config
 from . import format as fmt
 from .args import EPILOG, add_outputs
-from .common import EXIT_OK, EXIT_USAGE, Fail, OutputDir, core_failure, plan_maneuver, progress, \
+from .common import EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, Fail, OutputDir, core_failure, plan_maneuver, progress, \
     require_plotting
 from .reach import PAPER_B4_BOUNDS, general_reach
+
+#: a plan whose CVODE check or whose end differs from the goal by more than this (rad) fails the command (exit 1)
+CHECK_TOLERANCE_RAD = 1e-6
 
 #: the trajectory and its exports (in --out)
 TRAJECTORY_FILES = ("trajectory.csv", "trajectory.json", "joint_trajectory.yaml", "attitude.aem")
@@ -109,6 +112,20 @@ def write_outputs(m: Maneuver, pl, uniform, summary: dict, out: OutputDir, args)
         [p for p in out.written if p.suffix not in (".png", ".gif")]
 
 
+def plan_check(m: Maneuver, chk, traj) -> str | None:
+    """Why the plan cannot be trusted, or None: the CVODE check of Eq. 4 along the plan (chk.max_error), the
+    attitude CVODE reaches at T and the plan's own last sample, each against the requested goal."""
+    goal = np.asarray(m.theta_fin, dtype=float)
+    miss_sample = float(np.max(np.abs(np.asarray(traj.theta)[-1] - goal)))
+    miss_cvode = abs(float(chk.theta0_final) - float(goal[0]))
+    for what, err in (("the CVODE check of Eq. 4 along the plan differs by", float(chk.max_error)),
+                      ("the CVODE attitude at T misses the goal theta0 by", miss_cvode),
+                      ("the plan's state at T misses the goal by", miss_sample)):
+        if not err <= CHECK_TOLERANCE_RAD:
+            return f"plan check failed: {what} {err:.3g} rad (tolerance {CHECK_TOLERANCE_RAD:g} rad)"
+    return None
+
+
 def run_maneuver(m: Maneuver, out: OutputDir, args, *, title: str, rtol: float = 1e-10, atol: float = 1e-12) -> int:
     """Plan m, check it with CVODE, write the outputs into out and print the summary (or JSON)."""
     pl = plan_maneuver(m)
@@ -120,6 +137,11 @@ def run_maneuver(m: Maneuver, out: OutputDir, args, *, title: str, rtol: float =
         raise core_failure(m, e, "the CVODE check") from None
     summary = fmt.summary_doc(m, pl, pk, chk, rtol, atol, example_reach(m))
     files = write_outputs(m, pl, uniform, summary, out, args)
+    failed = plan_check(m, chk, uniform)
+    if failed is not None:
+        out.report_replaced()
+        raise Fail(f"{m.source}: {failed}; the outputs in {out.path}/ are written for inspection", EXIT_RUNTIME,
+                   category="Numerical")
     if args.json:
         summary["files"] = [str(f) for f in files]
         print(json.dumps(summary, indent=1))
