@@ -88,6 +88,15 @@ def maneuver(args) -> tuple[Maneuver, str]:
     return load_config(args.config), f"maneuver {args.config}"
 
 
+def prepare_outputs(args) -> "OutputDir":
+    """Before any work: the --out folder checked (not a file) and, unless --no-figures, the plotting packages."""
+    out = OutputDir(args.out)
+    out.check()
+    if not args.no_figures:
+        require_plotting()
+    return out
+
+
 def require_plotting() -> None:
     """Fail (exit 2, one line saying what to install) when matplotlib or pillow is missing."""
     missing = []

@@ -6,7 +6,7 @@ import argparse
 from ..config import paper_example
 from . import format as fmt
 from .args import EPILOG, add_outputs
-from .common import OutputDir, require_plotting
+from .common import prepare_outputs
 from .plan import run_maneuver
 
 
@@ -20,8 +20,5 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    out = OutputDir(args.out)
-    out.check()
-    if not args.no_figures:
-        require_plotting()
+    out = prepare_outputs(args)
     return run_maneuver(paper_example(), out, args, title="paper example (Section IV, Table 1)")

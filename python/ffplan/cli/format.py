@@ -2,6 +2,7 @@
 comes from the core."""
 from __future__ import annotations
 
+import json
 import math
 import textwrap
 from pathlib import Path
@@ -262,6 +263,49 @@ def print_summary(s: dict, title: str, files: list[Path], out: Path) -> None:
             print(f"  exact feasible b4 for theta0_fin = {g0:g} deg: ({iv['lo']:.3f}, {iv['hi']:.3f}) "
                   f"(unbounded; b4 = {i['b4']:g} is {inside})")
     print_files(files, out)
+
+
+def report(doc: dict, files: list[Path], as_json: bool, print_text) -> None:
+    """The command's result on stdout: the JSON document with its files, or print_text()."""
+    if as_json:
+        doc["files"] = [str(f) for f in files]
+        print(json.dumps(doc, indent=1))
+    else:
+        print_text()
+
+
+def print_reach_general(doc: dict, R, bounds, title: str) -> None:
+    """The text of ``ffplan reach`` for r0 > 0 (R: the general reachability, or None)."""
+    i = doc["input"]
+    btxt = bounds_text(i["b4_bounds"])
+    print(f"ffplan {doc['ffplan_version']} - reachable attitudes of the general-mount planner, {title}")
+    print(f"  mount point r0 = {i['r0_m']:g} m: transform u = sum e_k theta_k, v = |Z|^2, w = arg Z (corrected Eq. 19)")
+    print(f"  start theta = {f3(i['theta_in_deg'])} deg; goal theta1 = {i['theta1_fin_deg']:g} deg, "
+          f"theta2 = {i['theta2_fin_deg']:g} deg; b4 {btxt}")
+    if R is None:
+        print("  no theta0_fin passes the fold / sheet checks (analytic planner); plan uses the numeric planner")
+    else:
+        print(f"  scanned theta0_fin in ({deg(R.scan_lo):.2f}, {deg(R.scan_hi):.2f}) deg on {R.n_grid} points "
+              "(every |w_fin - w_in| <= pi)")
+        for label, ivs, note in (("fold / sheet-checked", R.intervals, "(inner approximation: b4 sampled)"),
+                                 ("v-domain only", R.v_intervals, "(necessary condition, exact per point)")):
+            print(f"  {label} {note}:")
+            for x in ivs:
+                print(f"    theta0_fin in ({deg(x.lo):.3f}, {deg(x.hi):.3f}) deg   [low end: {limit_text(x.at_lo)}; "
+                      f"high end: {limit_text(x.at_hi)}]")
+        if R.truncated:
+            print("    (more components exist than are reported)")
+    g0 = i["goal_theta0_fin_deg"]
+    for label, x in (("", doc["goal_b4_interval"]), (" without the b4 bounds", doc["goal_b4_interval_unbounded"])):
+        if label and bounds is None:
+            break
+        if x is None:
+            print(f"  goal theta0_fin = {g0:g} deg{label}: no b4 passes the fold / sheet checks")
+        else:
+            print(f"  goal theta0_fin = {g0:g} deg{label}: b4 in ({x['lo']:.3f}, {x['hi']:.3f}) fold-checked "
+                  f"[{at_text(x['at_lo'])} / {at_text(x['at_hi'])}], ({x['v_lo']:.3f}, {x['v_hi']:.3f}) v-domain; "
+                  f"{x['samples_ok']} of {x['samples']} samples passed")
+    print("  map: not drawn for r0 > 0 (the fold and sheet checks need a plan per point)")
 
 
 def print_reach(doc, reach, title, files, out) -> None:

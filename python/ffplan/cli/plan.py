@@ -11,8 +11,8 @@ from .. import _core, export
 from ..config import Maneuver, load_config
 from . import format as fmt
 from .args import EPILOG, add_outputs
-from .common import EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, Fail, OutputDir, core_failure, plan_maneuver, progress, \
-    require_plotting
+from .common import EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, Fail, OutputDir, core_failure, plan_maneuver, \
+    prepare_outputs, progress
 from .reach import PAPER_B4_BOUNDS, general_reach
 
 #: a plan whose CVODE check or whose end differs from the goal by more than this (rad) fails the command (exit 1)
@@ -38,10 +38,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    out = OutputDir(args.out)
-    out.check()
-    if not args.no_figures:
-        require_plotting()
+    out = prepare_outputs(args)
     m = load_config(args.config)
     return run_maneuver(m, out, args, title=f"maneuver {args.config}")
 
@@ -142,10 +139,6 @@ def run_maneuver(m: Maneuver, out: OutputDir, args, *, title: str, rtol: float =
         out.report_replaced()
         raise Fail(f"{m.source}: {failed}; the outputs in {out.path}/ are written for inspection", EXIT_RUNTIME,
                    category="Numerical")
-    if args.json:
-        summary["files"] = [str(f) for f in files]
-        print(json.dumps(summary, indent=1))
-    else:
-        fmt.print_summary(summary, title, files, out.path)
+    fmt.report(summary, files, args.json, lambda: fmt.print_summary(summary, title, files, out.path))
     out.report_replaced()
     return EXIT_OK

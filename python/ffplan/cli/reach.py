@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -14,8 +13,8 @@ from .. import _core
 from ..config import Maneuver
 from . import format as fmt
 from .args import EPILOG, add_out, finite_range, int_in, number
-from .common import EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, Fail, OutputDir, category, core_failure, maneuver, progress, \
-    require_plotting
+from .common import EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, Fail, OutputDir, category, core_failure, maneuver, \
+    prepare_outputs, progress
 
 PAPER_B4_BOUNDS = (-100.0, 100.0)  # Section IV's scan range of b4
 MAX_GRID = 20001  # rows or columns of the map
@@ -60,11 +59,8 @@ def reach_bounds(args):
 
 
 def run(args) -> int:
-    out = OutputDir(args.out)
-    out.check()
+    out = prepare_outputs(args)
     bounds = reach_bounds(args)
-    if not args.no_figures:
-        require_plotting()
     m, title = maneuver(args)
     degrees = list(dict.fromkeys(args.degree))
     if m.params.r[0] > 0:
@@ -145,40 +141,7 @@ def run_general(m: Maneuver, *, degrees: list[int], bounds, as_json: bool, title
         "goal_b4_interval": fmt.gb4_doc(iv_b),
         "goal_b4_interval_unbounded": fmt.gb4_doc(iv),
     }
-    if as_json:
-        doc["files"] = []
-        print(json.dumps(doc, indent=1))
-        return EXIT_OK
-    i = doc["input"]
-    btxt = fmt.bounds_text(i["b4_bounds"])
-    print(f"ffplan {doc['ffplan_version']} - reachable attitudes of the general-mount planner, {title}")
-    print(f"  mount point r0 = {i['r0_m']:g} m: transform u = sum e_k theta_k, v = |Z|^2, w = arg Z (corrected Eq. 19)")
-    print(f"  start theta = {fmt.f3(i['theta_in_deg'])} deg; goal theta1 = {i['theta1_fin_deg']:g} deg, "
-          f"theta2 = {i['theta2_fin_deg']:g} deg; b4 {btxt}")
-    if R is None:
-        print("  no theta0_fin passes the fold / sheet checks (analytic planner); plan uses the numeric planner")
-    else:
-        print(f"  scanned theta0_fin in ({fmt.deg(R.scan_lo):.2f}, {fmt.deg(R.scan_hi):.2f}) deg on {R.n_grid} points "
-              "(every |w_fin - w_in| <= pi)")
-        for label, ivs, note in (("fold / sheet-checked", R.intervals, "(inner approximation: b4 sampled)"),
-                                 ("v-domain only", R.v_intervals, "(necessary condition, exact per point)")):
-            print(f"  {label} {note}:")
-            for x in ivs:
-                print(f"    theta0_fin in ({fmt.deg(x.lo):.3f}, {fmt.deg(x.hi):.3f}) deg   [low end: {fmt.limit_text(x.at_lo)}; "
-                      f"high end: {fmt.limit_text(x.at_hi)}]")
-        if R.truncated:
-            print("    (more components exist than are reported)")
-    g0 = i["goal_theta0_fin_deg"]
-    for label, x in (("", doc["goal_b4_interval"]), (" without the b4 bounds", doc["goal_b4_interval_unbounded"])):
-        if label and bounds is None:
-            break
-        if x is None:
-            print(f"  goal theta0_fin = {g0:g} deg{label}: no b4 passes the fold / sheet checks")
-        else:
-            print(f"  goal theta0_fin = {g0:g} deg{label}: b4 in ({x['lo']:.3f}, {x['hi']:.3f}) fold-checked "
-                  f"[{fmt.at_text(x['at_lo'])} / {fmt.at_text(x['at_hi'])}], ({x['v_lo']:.3f}, {x['v_hi']:.3f}) v-domain; "
-                  f"{x['samples_ok']} of {x['samples']} samples passed")
-    print("  map: not drawn for r0 > 0 (the fold and sheet checks need a plan per point)")
+    fmt.report(doc, [], as_json, lambda: fmt.print_reach_general(doc, R, bounds, title))
     return EXIT_OK
 
 
@@ -274,11 +237,7 @@ def run_cm(m: Maneuver, out: OutputDir, *, degrees: list[int], bounds, theta0_st
                                joints_deg=(float(fmt.deg(th_fin[1])), float(fmt.deg(th_fin[2]))),
                                start_deg=fmt.deg(th_in).tolist())
         files.insert(0, out.save_figure("reach_map.png", fig, dpi=130))
-    if as_json:
-        doc["files"] = [str(f) for f in files]
-        print(json.dumps(doc, indent=1))
-    else:
-        fmt.print_reach(doc, reach, title, files, out.path)
+    fmt.report(doc, files, as_json, lambda: fmt.print_reach(doc, reach, title, files, out.path))
     out.report_replaced()
     if failures:
         print(f"error: reachability failed for degree {', '.join(map(str, failures))} "

@@ -2,14 +2,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from .. import _core
 from ..analysis import sensitivity
 from . import format as fmt
 from .args import EPILOG, add_out
-from .common import EXIT_OK, OutputDir, core_failure, maneuver, plan_maneuver, progress, require_plotting
+from .common import EXIT_OK, core_failure, maneuver, plan_maneuver, prepare_outputs, progress
 
 
 def register(sub) -> None:
@@ -25,10 +24,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    out = OutputDir(args.out)
-    out.check()
-    if not args.no_figures:
-        require_plotting()
+    out = prepare_outputs(args)
     m, title = maneuver(args)
     pl = plan_maneuver(m)
     names, fractions = ("m0", "I0", "m2", "I2"), (-0.1, -0.05, -0.01, 0.01, 0.05, 0.1)
@@ -57,10 +53,6 @@ def run(args) -> int:
 
         fig = sensitivity_figure(recs, title_extra=f"T = {m.T:g} s, b4 = {fmt.b4_text(m.b4)}")
         files.append(out.save_figure("sensitivity.png", fig, dpi=130))
-    if args.json:
-        doc["files"] = [str(f) for f in files]
-        print(json.dumps(doc, indent=1))
-    else:
-        fmt.print_sensitivity(doc, title, files, out.path)
+    fmt.report(doc, files, args.json, lambda: fmt.print_sensitivity(doc, title, files, out.path))
     out.report_replaced()
     return EXIT_OK
