@@ -26,11 +26,27 @@ MAX_SAMPLES = 1_000_000
 
 
 def rate_times(T: float, hz: float) -> np.ndarray:
-    """Sample times of a control rate: 0, 1/hz, 2/hz, ... and T itself as the last sample (s).
+    """Sample times of a control rate: 0, 1/hz, 2/hz, ... and T itself as the last sample.
 
     The step is 1/hz everywhere except the last one, which is shorter when T is not a multiple of 1/hz;
     a grid time within 1e-9 of a step from T is replaced by T (never two samples closer than that).
-    Raises ValueError when hz is not a finite number > 0 or when it gives more than MAX_SAMPLES samples.
+
+    Parameters
+    ----------
+    T : float
+        Duration of the maneuver, s (finite, > 0).
+    hz : float
+        Control rate, Hz (finite, > 0; at most MAX_SAMPLES samples over T).
+
+    Returns
+    -------
+    numpy.ndarray
+        The times, s, shape (n,), with t[0] = 0 and t[-1] = T exactly.
+
+    Raises
+    ------
+    ValueError
+        hz or T not a finite number > 0, or more than MAX_SAMPLES samples.
     """
     if isinstance(hz, bool) or not isinstance(hz, (int, float, np.integer, np.floating)):
         raise ValueError(f"hz must be a number, got {hz!r}")
@@ -53,9 +69,24 @@ def rate_times(T: float, hz: float) -> np.ndarray:
 
 
 def sample_at_rate(plan, hz: float):
-    """The plan sampled at a fixed control rate hz (Hz): times 0, 1/hz, ..., and exactly T last.
+    """The plan sampled at a fixed control rate: times 0, 1/hz, 2/hz, ... and exactly T last.
 
-    Returns ``plan.sample(rate_times(plan.T, hz))`` (a Trajectory). Raises ValueError for a bad hz.
+    Parameters
+    ----------
+    plan : ffplan.Plan or ffplan.GeneralPlan
+        The plan to sample.
+    hz : float
+        Control rate, Hz (finite, > 0).
+
+    Returns
+    -------
+    ffplan.Trajectory
+        ``plan.sample(rate_times(plan.T, hz))``.
+
+    Raises
+    ------
+    ValueError
+        A bad hz (see ``rate_times``).
     """
     return plan.sample(rate_times(plan.T, hz))
 
@@ -103,9 +134,17 @@ def _matrix(traj) -> np.ndarray:
 
 
 def csv_text(traj) -> str:
-    """The trajectory as CSV: a header of CSV_COLUMNS names (units in the names), one row per sample.
+    """The trajectory as CSV text: a header of CSV_COLUMNS names (units in the names), one row per sample.
 
-    Numbers are written with 17 significant digits (they read back to the same doubles).
+    Parameters
+    ----------
+    traj : ffplan.Trajectory
+        Samples of a plan (``Plan.sample`` or ``sample_at_rate``).
+
+    Returns
+    -------
+    str
+        The CSV (CRLF line ends); numbers with 17 significant digits, so they read back to the same doubles.
     """
     data = _matrix(traj)
     lines = [",".join(c.name for c in CSV_COLUMNS)]
@@ -132,9 +171,21 @@ def _flow(xs) -> str:
 def ros_joint_trajectory_yaml(traj, joint_names=JOINT_NAMES, frame_id: str = "") -> str:
     """A ROS 2 ``trajectory_msgs/msg/JointTrajectory`` as YAML (the layout of ``ros2 topic echo``).
 
-    joint_names are the arm joints q1 = theta1 - theta0 and q2 = theta2 - theta1; each point has positions
-    (rad), velocities (rad/s), accelerations (rad/s^2), effort (joint torques, N m) and time_from_start
-    {sec, nanosec}. The header stamp is zero (a relative trajectory). Load it with yaml.safe_load.
+    Parameters
+    ----------
+    traj : ffplan.Trajectory
+        Samples of a plan.
+    joint_names : sequence of 2 str
+        Names of the arm joints q1 = theta1 - theta0 and q2 = theta2 - theta1 (default: joint1, joint2).
+    frame_id : str
+        The header's frame_id (default: empty).
+
+    Returns
+    -------
+    str
+        YAML text: header (stamp zero: a relative trajectory), joint_names, and points with positions (rad),
+        velocities (rad/s), accelerations (rad/s^2), effort (joint torques, N m) and time_from_start
+        {sec, nanosec}. ``yaml.safe_load`` reads it.
     """
     names = [str(n) for n in joint_names]
     if len(names) != 2:
@@ -178,6 +229,29 @@ def aem_text(traj, *, epoch: _dt.datetime = DEFAULT_EPOCH, object_name: str = "S
     the plane normal z, q = (0, 0, sin(theta0 / 2), cos(theta0 / 2)) (QUATERNION_TYPE = LAST: scalar last),
     from ``ref_frame`` (the inertial frame whose x-y plane is the plane of motion) to the spacecraft body frame
     SC_BODY_1 (ATTITUDE_DIR = A2B). The half angle is taken directly, so the quaternions are continuous in time.
+
+    Parameters
+    ----------
+    traj : ffplan.Trajectory
+        Samples of a plan.
+    epoch : datetime.datetime
+        UTC time of t = 0 (naive, UTC; default DEFAULT_EPOCH, J2000).
+    object_name, object_id, ref_frame, originator : str
+        The message's OBJECT_NAME, OBJECT_ID, REF_FRAME_A and ORIGINATOR (single-line, no '=').
+    creation_date : datetime.datetime, optional
+        CREATION_DATE (default: now, UTC).
+    comment : str, optional
+        COMMENT lines of the metadata block.
+
+    Returns
+    -------
+    str
+        The AEM: header, META_START ... META_STOP, DATA_START ... DATA_STOP.
+
+    Raises
+    ------
+    ValueError
+        A name that is empty or would break the KVN syntax.
     """
     theta0 = np.asarray(traj.theta, dtype=float)[:, 0]
     t = np.asarray(traj.t, dtype=float)
