@@ -24,7 +24,7 @@ from ..config import ConfigError
 from . import config_example, example, plan, reach, sensitivity
 from . import format as fmt
 from .args import EPILOG, JSON_ERRORS, Parser
-from .common import EXIT_INTERRUPTED, EXIT_RUNTIME, EXIT_USAGE, Fail
+from .common import EXIT_INTERRUPTED, EXIT_RUNTIME, EXIT_USAGE, Fail, core_failure
 
 __all__ = ["main", "build_parser"]
 
@@ -76,6 +76,8 @@ def main(argv: list[str] | None = None) -> int:
                           category=getattr(e, "category", None) or "Input"), as_json)
     except Fail as e:
         return _fail(e, as_json)
+    except _core.FfplanError as e:  # a core call that no command wrapped: still one line, exit code by category
+        return _fail(core_failure(None, e, "the computation"), as_json)
     except KeyboardInterrupt:
         return _fail(Fail("interrupted", EXIT_INTERRUPTED, category="Interrupted"), as_json)
     except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): stop quietly
