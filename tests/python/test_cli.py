@@ -722,3 +722,33 @@ def test_a_failed_plan_check_is_exit_1_not_0(max_error, theta0_shift, needle, ca
     monkeypatch.setattr(ffplan._core, "verify_attitude", real)
     code, out, err = run_main(["example", "--no-figures", "--samples", "11"], capsys, monkeypatch, tmp_path)
     assert code == 0 and "plan check" not in err
+
+
+def _toml_value():
+    """TOML value texts: numbers, strings, booleans, arrays and inline tables nested up to about 10 deep."""
+    leaf = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr),
+                     st.integers(-10**30, 10**30).map(str), st.sampled_from(["true", "false", '"x"', "'[[['"]),
+                     st.text(alphabet="ab[]{}#", max_size=6).map(lambda t: '"' + t + '"'))
+    return st.recursive(leaf, lambda inner: st.one_of(
+        st.lists(inner, max_size=4).map(lambda xs: "[" + ", ".join(xs) + "]"),
+        st.lists(inner, min_size=1, max_size=3).map(lambda xs: "{" + ", ".join(f"k{i} = {x}" for i, x in enumerate(xs))
+                                                     + "}")), max_leaves=30)
+
+
+KEYS = [("m = [40.0, 4.0, 3.0]", "m"), ("theta_deg = [10.0, 40.0, 45.0]", "theta_deg"), ("T_s = 10.0", "T_s"),
+        ("b4 = 1.0", "b4")]
+
+
+@settings(max_examples=300, deadline=None)
+@given(value=_toml_value(), where=st.sampled_from(KEYS), wrap=st.integers(0, 12))
+def test_any_value_in_a_file_gives_a_maneuver_or_one_config_error(value, where, wrap, tmp_path_factory):
+    from ffplan.config import ConfigError, load_config
+
+    text = edit(where[0], f"{where[1]} = " + "[" * wrap + value + "]" * wrap)
+    path = tmp_path_factory.mktemp("h") / "f.toml"
+    path.write_text(text)
+    try:
+        load_config(path)
+    except ConfigError as e:
+        msg = str(e)
+        assert "\n" not in msg and msg.startswith(f"{path}: ")
