@@ -195,7 +195,7 @@ def test_unplannable_goal_exits_3(tmp_path):
     assert_clean_failure(res, 3, "cannot plan this goal (HOutOfRange)", "h ranges over")
     cfg.write_text(edit("theta_deg = [-45.0, 60.0, 70.0]", "theta_deg = [-45.0, 40.0, 70.0]"))
     res = run_cli(["plan", "--config", "far.toml"], cwd=tmp_path)
-    assert_clean_failure(res, 3, "JointDoesNotMove")
+    assert_clean_failure(res, 2, "JointDoesNotMove")  # an input error (the core's category): exit 2, not 3
     # r0 > 0: the analytic general planner and the numeric fallback both refuse this goal
     cfg.write_text(edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]").replace("[-45.0, 60.0, 70.0]", "[-100.0, 60.0, 70.0]"))
     res = run_cli(["plan", "--config", "far.toml", "--no-gif"], cwd=tmp_path)
@@ -321,11 +321,11 @@ def test_reach_bad_usage(tmp_path, args, code, needle):
     assert not (tmp_path / "ffplan-out").exists()
 
 
-def test_reach_unplannable_joints_exit_3(tmp_path):
+def test_reach_unmoving_joint_exits_2_and_unplannable_goal_3(tmp_path):
     cfg = tmp_path / "still.toml"
     cfg.write_text(edit("theta_deg = [-45.0, 60.0, 70.0]", "theta_deg = [-45.0, 40.0, 70.0]"))
     res = run_cli(["reach", "--config", "still.toml"], cwd=tmp_path)
-    assert_clean_failure(res, 3, "still.toml", "JointDoesNotMove")
+    assert_clean_failure(res, 2, "still.toml", "JointDoesNotMove")  # an input error (the core's category)
     # r0 > 0 with the analytic planner forced: v(w) leaves the annulus for this goal
     cfg.write_text(edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]").replace("[-45.0, 60.0, 70.0]", "[-45.0, 40.0, 70.0]")
                    + '[planner]\nmethod = "analytic"\n')

@@ -15,7 +15,8 @@ EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, EXIT_UNPLANNABLE = 0, 1, 2, 3
 EXIT_INTERRUPTED = 130
 
 #: exit code of each error category of the core (ffplan.ErrorCategory); a Numerical failure while planning is 3
-EXIT_BY_CATEGORY = {"Input": EXIT_USAGE, "Infeasible": EXIT_UNPLANNABLE, "Numerical": EXIT_RUNTIME}
+EXIT_BY_CATEGORY = {"Input": EXIT_USAGE, "Infeasible": EXIT_UNPLANNABLE, "Numerical": EXIT_RUNTIME,
+                    "Interrupted": EXIT_INTERRUPTED}
 
 PLOT_INSTALL = "pip install 'ffplan[plot]'"
 
@@ -34,11 +35,9 @@ class Fail(Exception):
         self.category = category or {EXIT_USAGE: "Usage", EXIT_RUNTIME: "Output"}.get(exit_code, "Usage")
 
 
-# TODO(core categories): remove this table once ffplan.ErrorCategory and FfplanError.category are on main.
-_FALLBACK_INPUT = {"ParamNotFinite", "MassNotPositive", "InertiaNotPositive", "LengthNegative", "ParamOutOfRange",
-                   "AngleNotFinite", "AngleOutOfRange", "DurationInvalid", "ShapeNotFinite", "TimeNotFinite",
-                   "BranchInvalid", "BoundsInvalid", "ToleranceInvalid", "DegenerateCoupling", "MountNotAtCM"}
-_FALLBACK_NUMERICAL = {"SolverFailure", "NoConvergence", "SingularJacobian"}
+# TODO(core categories): remove this copy of the core's table (status.hpp) once FfplanError.category is bound.
+_FALLBACK_INFEASIBLE = {"DifferentBranches", "HOutOfRange", "Unreachable", "SingularJacobian", "GoalOnOtherSheet"}
+_FALLBACK_NUMERICAL = {"SolverFailure", "NoConvergence", "GoalMissed", "WorkLimit"}
 
 
 def category(e: _core.FfplanError) -> str:
@@ -47,7 +46,9 @@ def category(e: _core.FfplanError) -> str:
     if cat is not None:
         return getattr(cat, "name", str(cat).rsplit(".", 1)[-1])
     code = str(e.code)
-    return "Input" if code in _FALLBACK_INPUT else "Numerical" if code in _FALLBACK_NUMERICAL else "Infeasible"
+    if code == "Interrupted":
+        return "Interrupted"
+    return "Infeasible" if code in _FALLBACK_INFEASIBLE else "Numerical" if code in _FALLBACK_NUMERICAL else "Input"
 
 
 def core_failure(m: Maneuver | None, e: _core.FfplanError, doing: str = "planning") -> Fail:
@@ -67,7 +68,7 @@ def core_failure(m: Maneuver | None, e: _core.FfplanError, doing: str = "plannin
         msg = f"{src}cannot plan this goal ({code}): {e}"
     else:
         msg = f"{src}{doing} failed ({code}): {e}"
-    exit_code = EXIT_UNPLANNABLE if planning and cat == "Numerical" else EXIT_BY_CATEGORY[cat]
+    exit_code = EXIT_UNPLANNABLE if planning and cat == "Numerical" else EXIT_BY_CATEGORY.get(cat, EXIT_RUNTIME)
     return Fail(msg, exit_code, error_code=code, category=cat)
 
 
