@@ -61,12 +61,12 @@ def example_reach(m: Maneuver) -> dict | None:
     return doc
 
 
-def _export_trajectory(pl, args, uniform):
-    """The trajectory of the exports: at --rate HZ (last sample at T) or the uniform --samples."""
+def _rate_times(m: Maneuver, args):
+    """The sample times of --rate HZ for this maneuver (checked before any planning), or None without --rate."""
     if args.rate is None:
-        return uniform
+        return None
     try:
-        return export.sample_at_rate(pl, args.rate)
+        return export.rate_times(m.T, args.rate)
     except ValueError as e:
         raise Fail(f"--rate: {e}", EXIT_USAGE) from None
 
@@ -81,9 +81,9 @@ def _trajectory_json(summary: dict, traj, rate) -> str:
     return json.dumps(doc, indent=1) + "\n"
 
 
-def write_outputs(m: Maneuver, pl, uniform, summary: dict, out: OutputDir, args) -> list[Path]:
-    """The trajectory files, then (unless --no-figures) Figs. 2-6 and the GIF, each written atomically."""
-    traj = _export_trajectory(pl, args, uniform)
+def write_outputs(m: Maneuver, pl, uniform, traj, summary: dict, out: OutputDir, args) -> list[Path]:
+    """The trajectory files (of traj), then (unless --no-figures) Figs. 2-6 and the GIF (of the uniform samples),
+    each written atomically."""
     epoch = args.epoch or export.DEFAULT_EPOCH
     out.write_text("trajectory.csv", export.csv_text(traj))
     out.write_text("trajectory.json", _trajectory_json(summary, traj, args.rate))
@@ -125,15 +125,17 @@ def plan_check(m: Maneuver, chk, traj) -> str | None:
 
 def run_maneuver(m: Maneuver, out: OutputDir, args, *, title: str, rtol: float = 1e-10, atol: float = 1e-12) -> int:
     """Plan m, check it with CVODE, write the outputs into out and print the summary (or JSON)."""
+    rate_t = _rate_times(m, args)
     pl = plan_maneuver(m)
     uniform = pl.sample(np.linspace(0.0, pl.T, args.samples))
+    traj = uniform if rate_t is None else pl.sample(rate_t)  # export.sample_at_rate(pl, args.rate)
     pk = pl.peaks(4001)
     try:
         chk = _core.verify_attitude(m.params, pl, rtol=rtol, atol=atol)
     except _core.FfplanError as e:
         raise core_failure(m, e, "the CVODE check") from None
     summary = fmt.summary_doc(m, pl, pk, chk, rtol, atol, example_reach(m))
-    files = write_outputs(m, pl, uniform, summary, out, args)
+    files = write_outputs(m, pl, uniform, traj, summary, out, args)
     failed = plan_check(m, chk, uniform)
     if failed is not None:
         out.report_replaced()
