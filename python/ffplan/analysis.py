@@ -42,15 +42,6 @@ def perturbed(params: SystemParams, name: str, fraction: float) -> SystemParams:
     return SystemParams(**fields)
 
 
-def _joint_angles(theta: np.ndarray) -> np.ndarray:
-    """q1 = theta1 - theta0, q2 = theta2 - theta1: ``ffplan.relative_angles`` of the core."""
-    core = getattr(_core, "relative_angles", None)
-    if core is not None:
-        return np.asarray(core(theta))
-    # TODO(core relative_angles): remove once ffplan.relative_angles is on main.
-    return np.array([theta[1] - theta[0], theta[2] - theta[1]])
-
-
 def sensitivity(
     params: SystemParams,
     plan: Plan | GeneralPlan,
@@ -81,11 +72,11 @@ def sensitivity(
     for n in names:
         if n not in PARAM_FIELDS:
             raise ValueError(f"names: unknown parameter {n!r} (expected one of {', '.join(PARAM_FIELDS)})")
-    q_fin = _joint_angles(np.asarray(plan.theta_fin))
+    q_fin = _core.relative_angles(np.asarray(plan.theta_fin))
     out = []
     for n in names:
         for f in fracs:
             sim = simulate(params, plan, true_params=perturbed(params, n, f), full_model=False, n_out=2)
-            q_T = _joint_angles(sim.theta[-1])
+            q_T = _core.relative_angles(sim.theta[-1])
             out.append(SensitivityRecord(n, f, float(sim.final_attitude_error), float(np.max(np.abs(q_T - q_fin)))))
     return out

@@ -8,6 +8,7 @@ Layout (see ``ffplan config-example``)::
     [timing]  T_s = 10.0                                     # seconds
     [shape]   b4 = 1.0                                       # optional (default 1.0)
     [planner] method = "auto"                                # optional: "auto", "analytic" or "numeric"
+              min_margin = 0.0                               # optional: refuse plans with min(1 - |h|) below it
 
 [params] r[0] is the mount point r0 (spacecraft CM to joint 1): 0 is the paper's CM mount, r0 > 0 plans
 with the general transform (and, with method "auto", the numeric planner where the analytic one refuses).
@@ -37,10 +38,10 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "goal": {"theta_deg": "vec3"},
     "timing": {"T_s": "number"},
     "shape": {"b4": "number"},
-    "planner": {"method": "method"},
+    "planner": {"method": "method", "min_margin": "number"},
 }
 _OPTIONAL_SECTIONS = {"shape", "planner"}
-_DEFAULTS = {("shape", "b4"): 1.0, ("planner", "method"): "auto"}
+_DEFAULTS = {("shape", "b4"): 1.0, ("planner", "method"): "auto", ("planner", "min_margin"): 0.0}
 METHODS = ("auto", "analytic", "numeric")
 
 
@@ -57,7 +58,8 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class Maneuver:
-    """A checked maneuver: the system, start and goal (rad), duration (s), b4 and the planner method."""
+    """A checked maneuver: the system, start and goal (rad), duration (s), b4, the planner method and the smallest
+    margin min(1 - |h|) a plan may have (0: any)."""
 
     params: SystemParams
     theta_in: np.ndarray
@@ -66,6 +68,7 @@ class Maneuver:
     b4: float
     source: str = "<built-in>"
     method: str = "auto"
+    min_margin: float = 0.0
     #: the file's values by (section, key), as written (degrees), for error messages
     values: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -200,12 +203,6 @@ def check_nesting(text: str, source: str) -> None:
         i += 1
 
 
-def _legacy_field(msg: str) -> str | None:
-    # TODO(core FfplanError.field): remove once the core's errors carry .field (then e.field is used alone).
-    hit = re.match(r"^([mIlr][012]) ", msg)
-    return hit.group(1) if hit else None
-
-
 def parse_config(data: dict, source: str = "<config>") -> Maneuver:
     """Checks a parsed TOML document (a dict) and returns the Maneuver; ConfigError otherwise."""
     pre = f"{source}: "
@@ -245,11 +242,14 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
     try:
         params = SystemParams(m=p["m"], I=p["I"], l=p["l"], r=p["r"])
     except FfplanError as e:  # the core's range check names the field ("m1") and the file has its value
-        where = describe_field(vals, getattr(e, "field", None) or _legacy_field(str(e)))
+        where = describe_field(vals, e.field)
         raise ConfigError(f"{pre}{where or '[params]'}: {e}", str(e.code)) from None
     T = vals[("timing", "T_s")]
     if not T > 0:
         raise ConfigError(f"{pre}[timing] T_s must be > 0 s, got {T:g}")
+    min_margin = vals[("planner", "min_margin")]
+    if not 0 <= min_margin < 1:
+        raise ConfigError(f"{pre}[planner] min_margin must be in [0, 1) (it bounds min(1 - |h|)), got {min_margin:g}")
     return Maneuver(
         params=params,
         theta_in=np.deg2rad(vals[("start", "theta_deg")]),
@@ -258,6 +258,7 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
         b4=float(vals[("shape", "b4")]),
         source=source,
         method=str(vals[("planner", "method")]),
+        min_margin=float(min_margin),
         values=vals,
     )
 

@@ -34,36 +34,13 @@ _C_SC, _C_L1, _C_L2 = "#4d4d4d", "#1f77b4", "#d62728"
 _C_START, _C_GOAL = "#2ca02c", "#9467bd"
 
 
-def _e(angle):
-    return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
-
-
 def body_positions(params, theta) -> dict[str, np.ndarray]:
-    """Drawing positions (m) for absolute angles theta ((3,) or (N, 3), rad).
+    """Drawing positions (m) for absolute angles theta ((3,) or (N, 3), rad): ``ffplan.body_positions``.
 
     Returns c0, c1, c2 (body CMs), j1, j2 (joints) and ee (end effector), each (2,) or (N, 2), laid out as in
-    the paper's Fig. 1 with the system CM at the origin: ``ffplan.body_positions`` of the core.
+    the paper's Fig. 1 with the system CM at the origin.
     """
-    core = getattr(_core, "body_positions", None)
-    if core is not None:
-        return {k: np.asarray(v) for k, v in core(params, np.asarray(theta, dtype=float)).items()}
-    return _body_positions_fallback(params, theta)
-
-
-def _body_positions_fallback(params, theta) -> dict[str, np.ndarray]:
-    # TODO(core body_positions): remove once ffplan.body_positions is on main (the same layout as simulate.hpp).
-    th = np.asarray(theta, dtype=float)
-    m, l, r = params.m, params.l, params.r
-    e0, e1, e2 = _e(th[..., 0]), _e(th[..., 1]), _e(th[..., 2])
-    a1 = r[0] * e0 + l[1] * e1  # c1 - c0
-    a2 = a1 + r[1] * e1 + l[2] * e2  # c2 - c0
-    c0 = -(m[1] * a1 + m[2] * a2) / m.sum()
-    j1 = c0 + r[0] * e0
-    c1 = c0 + a1
-    j2 = c1 + r[1] * e1
-    c2 = c0 + a2
-    ee = c2 + r[2] * e2
-    return {"c0": c0, "j1": j1, "c1": c1, "j2": j2, "c2": c2, "ee": ee}
+    return _core.body_positions(params, np.asarray(theta, dtype=float))
 
 
 def spacecraft_half_side(params) -> float:

@@ -158,6 +158,10 @@ BAD_CONFIGS = [
     ("unknown section", GOOD_TOML + "[extra]\nx = 1\n", "unknown section [extra]"),
     ("section not a table", "timing = 3\n" + edit("[timing]\nT_s = 10.0\n", ""), "[timing] must be a table"),
     ("invalid toml", edit("T_s = 10.0", "T_s = = 10"), "invalid TOML"),
+    ("negative min_margin", GOOD_TOML + "[planner]\nmin_margin = -0.1\n", "[planner] min_margin must be in [0, 1)"),
+    ("min_margin of 1", GOOD_TOML + "[planner]\nmin_margin = 1.0\n", "[planner] min_margin must be in [0, 1)"),
+    ("nan min_margin", GOOD_TOML + "[planner]\nmin_margin = nan\n", "[planner] min_margin must be finite"),
+    ("string min_margin", GOOD_TOML + '[planner]\nmin_margin = "big"\n', "[planner] min_margin must be a number"),
 ]
 
 
@@ -591,7 +595,7 @@ def _core_category(fn):
 
 
 BAD_VALUES = [  # (label, edit of the file, needles): values the core refuses; exit 2 whatever the code
-    ("degenerate coupling", ("l = [0.5, 0.5, 0.5]", "l = [0.5, 0.5, 0.0]"), ["DegenerateCoupling"], ("l", 2, "0")),
+    ("degenerate coupling", ("l = [0.5, 0.5, 0.5]", "l = [0.5, 0.5, 0.0]"), ["alpha3"], ("l", 2, "0")),
     ("negative mass", ("m = [40.0, 4.0, 3.0]", "m = [40.0, 4.0, -3.0]"), ["m2"], ("m", 2, "-3")),
     ("huge mass", ("m = [40.0, 4.0, 3.0]", "m = [40.0, 4e13, 3.0]"), ["m1"], ("m", 1, "4e+13")),
     ("huge angle", ("theta_deg = [10.0, 40.0, 45.0]", "theta_deg = [10.0, 4e6, 45.0]"), ["AngleOutOfRange"], None),
@@ -751,3 +755,25 @@ def test_any_value_in_a_file_gives_a_maneuver_or_one_config_error(value, where, 
     except ConfigError as e:
         msg = str(e)
         assert "\n" not in msg and msg.startswith(f"{path}: ")
+
+
+def test_low_margin_plans_warn_and_min_margin_refuses(tmp_path):
+    import ffplan
+
+    p = ffplan.SystemParams.paper_example()
+    iv = ffplan.b4_interval(p, np.radians([10, 40, 45]), np.radians([-45, 60, 70]))
+    b4 = iv.hi - 0.1  # near the edge of the feasible b4 interval: |h| comes close to 1 on the path
+    margin = ffplan.plan(p, np.radians([10, 40, 45]), np.radians([-45, 60, 70]), 10.0, b4).margin
+    assert margin < 1e-3
+    (tmp_path / "edge.toml").write_text(edit("b4 = 1.0", f"b4 = {b4!r}"))
+    res = run_cli(["plan", "--config", "edge.toml", "--no-figures", "--json"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["plan"]["low_margin"] is True
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("warning: edge.toml: the plan's margin") and f"{margin:.3g}" in lines[0]
+    (tmp_path / "m.toml").write_text(GOOD_TOML + "[planner]\nmin_margin = 0.01\n")  # the example's margin: 0.0038
+    res = run_cli(["plan", "--config", "m.toml", "--no-figures"], cwd=tmp_path)
+    assert_clean_failure(res, 3, "m.toml", "MarginTooSmall")
+    (tmp_path / "m.toml").write_text(GOOD_TOML + "[planner]\nmin_margin = 0.001\n")
+    res = run_cli(["plan", "--config", "m.toml", "--no-figures", "--out", "fresh"], cwd=tmp_path)
+    assert res.returncode == 0 and res.stderr == "", res.stderr

@@ -35,20 +35,11 @@ class Fail(Exception):
         self.category = category or {EXIT_USAGE: "Usage", EXIT_RUNTIME: "Output"}.get(exit_code, "Usage")
 
 
-# TODO(core categories): remove this copy of the core's table (status.hpp) once FfplanError.category is bound.
-_FALLBACK_INFEASIBLE = {"DifferentBranches", "HOutOfRange", "Unreachable", "SingularJacobian", "GoalOnOtherSheet"}
-_FALLBACK_NUMERICAL = {"SolverFailure", "NoConvergence", "GoalMissed", "WorkLimit"}
-
-
 def category(e: _core.FfplanError) -> str:
-    """The error category of a core error: "Input", "Infeasible" or "Numerical" (``e.category``)."""
-    cat = getattr(e, "category", None)
-    if cat is not None:
-        return getattr(cat, "name", str(cat).rsplit(".", 1)[-1])
-    code = str(e.code)
-    if code == "Interrupted":
-        return "Interrupted"
-    return "Infeasible" if code in _FALLBACK_INFEASIBLE else "Numerical" if code in _FALLBACK_NUMERICAL else "Input"
+    """The error category of a core error: "Input", "Infeasible", "Numerical" or "Interrupted" (``e.category``; for
+    an error raised without one, the category of its code in ``ffplan.ERROR_CATEGORIES``)."""
+    cat = e.category if e.category is not None else _core.ERROR_CATEGORIES.get(str(e.code))
+    return "Numerical" if cat is None else str(cat)
 
 
 def core_failure(m: Maneuver | None, e: _core.FfplanError, doing: str = "planning") -> Fail:
@@ -76,8 +67,8 @@ def plan_maneuver(m: Maneuver):
     """The plan of a maneuver (the core's front door: method auto / analytic / numeric); Fail on refusal."""
     try:
         if m.method == "numeric":
-            return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, method="numeric")
-        return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, m.b4, method=m.method)
+            return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, method="numeric", min_margin=m.min_margin)
+        return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, m.b4, method=m.method, min_margin=m.min_margin)
     except _core.FfplanError as e:
         raise core_failure(m, e) from None
 

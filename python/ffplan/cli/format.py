@@ -134,13 +134,14 @@ def plan_doc(pl) -> dict:
             "w_at_h_min_deg": float(deg(pl.w_at_h_min)),
             "w_at_h_max_deg": float(deg(pl.w_at_h_max)),
             "margin": pl.margin,
+            "low_margin": pl.low_margin,
             "branch": pl.branch,
             "turns": pl.turns,
         }
     d = {"method": pl.method, "fallback": pl.fallback,
          "transform": "general mount (r0 > 0): u = sum e_k theta_k, v = |Z|^2, w = arg Z (corrected Eq. 19)",
          "g": None if pl.g is None else pl.g.tolist(), "e": None if pl.e is None else pl.e.tolist(),
-         "v_annulus": None if pl.v_annulus is None else list(pl.v_annulus)}
+         "v_annulus": None if pl.v_annulus is None else list(pl.v_annulus), "low_margin": pl.low_margin}
     if pl.method == "analytic":
         d.update({"b4": pl.b4, "shape": pl.shape.tolist(), "h_in": pl.h_in, "h_fin": pl.h_fin, "h_min": pl.h_min,
                   "h_max": pl.h_max, "v_min": pl.v_min, "v_max": pl.v_max, "w_in_deg": float(deg(pl.w_in)),
@@ -163,6 +164,7 @@ def summary_doc(m: Maneuver, pl, pk, chk, rtol, atol, reach: dict | None) -> dic
             "T_s": m.T,
             "b4": m.b4,
             "method": m.method,
+            "min_margin": m.min_margin,
         },
         "plan": plan_doc(pl),
         "peaks": {

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,8 @@ def register(sub) -> None:
                         description=fmt.wrap("Plan, check and draw the maneuver described by a TOML file with sections "
                         "[params] m, I, l, r; [start] theta_deg; [goal] theta_deg; [timing] T_s; [shape] b4 "
                         "(optional, default 1; analytic planner only); [planner] method (optional: auto, analytic or "
-                        "numeric). r[0] is the mount point r0: 0 is the paper's CM mount, r0 > 0 plans with the general "
+                        "numeric) and min_margin (optional: refuse plans whose margin min(1 - |h|) is below it; plans "
+                        "under 1e-3 get a warning). r[0] is the mount point r0: 0 is the paper's CM mount, r0 > 0 plans with the general "
                         "transform, and with method auto the numeric planner takes over where the analytic one "
                         "refuses; the summary says which made the plan. Start from `ffplan config-example > my.toml` "
                         "or `ffplan config-example offset_mount > my.toml`."),
@@ -142,5 +144,8 @@ def run_maneuver(m: Maneuver, out: OutputDir, args, *, title: str, rtol: float =
         raise Fail(f"{m.source}: {failed}; the outputs in {out.path}/ are written for inspection", EXIT_RUNTIME,
                    category="Numerical")
     fmt.report(summary, files, args.json, lambda: fmt.print_summary(summary, title, files, out.path))
+    if pl.low_margin:  # issue 17 item 13: a plan near |h| = 1 is valid but its rates and torques are large
+        print(f"warning: {m.source}: the plan's margin min(1 - |h|) = {pl.margin or 0:.3g} is below 1e-3: rates and torques "
+              "grow like 1/sqrt(margin); [planner] min_margin refuses such plans", file=sys.stderr)
     out.report_replaced()
     return EXIT_OK

@@ -81,21 +81,6 @@ def general_reach(m: Maneuver, bounds) -> tuple:
     return R, iv
 
 
-def single_segment_bound(m: Maneuver, R4) -> tuple[float, float]:
-    """The physical bound of theta0_fin for any single monotone segment (rad)."""
-    core = getattr(_core, "single_segment_bound", None)
-    if core is not None:
-        return tuple(core(m.params, m.theta_in, m.theta_fin[1], m.theta_fin[2]))
-    if R4 is not None:
-        return R4.bound_lo, R4.bound_hi
-    # TODO(core single_segment_bound): replace by ffplan.single_segment_bound once it is on main. From Eq. 25:
-    # u_fin - u_in = -int v dw with v = alpha1 + 2 alpha3 h and |h| < 1.
-    a = _core.affine_h(m.params, m.theta_in, m.theta_fin[1], m.theta_fin[2])
-    x_c = (a.u_in - a.alpha[1] * (a.w_fin - a.w_in) - a.u_fin0) / a.alpha[0]
-    half = 2 * a.alpha[3] * abs(a.w_fin - a.w_in) / a.alpha[0]
-    return x_c - half, x_c + half
-
-
 def b4_grid(bounds, curves_lo, curves_hi, step):
     """The b4 axis of the map: the bounds (if any) and the exact boundary curves, padded by 5 %."""
     vals = [x for x in (curves_lo + curves_hi) if math.isfinite(x)]
@@ -162,9 +147,7 @@ def run_cm(m: Maneuver, out: OutputDir, *, degrees: list[int], bounds, theta0_st
     try:
         iv_goal = _core.b4_interval(m.params, th_in, th_fin, bounds)
         iv_goal_free = _core.b4_interval(m.params, th_in, th_fin, None)
-        R4 = reach[4] if 4 in reach and not isinstance(reach.get(4), Exception) else \
-            _core.reachable_attitudes(m.params, th_in, th_fin[1], th_fin[2], bounds, 4)
-        bound = single_segment_bound(m, R4)
+        bound = _core.single_segment_bound(m.params, th_in, th_fin[1], th_fin[2])
     except _core.FfplanError as e:
         raise core_failure(m, e, "reachability") from None
 
