@@ -54,7 +54,10 @@ enum class ErrorCategory : int {
   X(ParamsMismatch, Input, "parameters given with a plan differ from the plan's own")                          \
   X(Interrupted, Interrupted, "the caller's cancel hook asked to stop")                                        \
   X(MethodInvalid, Input, "the requested method or shape does not apply to this mount point")                  \
-  X(MarginTooSmall, Infeasible, "the best plan's margin min(1 - |h|) is below the requested min_margin")
+  X(MarginTooSmall, Infeasible, "the best plan's margin min(1 - |h|) is below the requested min_margin")       \
+  X(LimitsInvalid, Input, "an actuator or joint limit is NaN, not > 0, or a joint range has lo >= hi")          \
+  X(JointRangeViolated, Infeasible, "the path leaves a joint-angle range: no timing can meet it")                \
+  X(RetimingStalled, Infeasible, "the time-optimal profile needs s_dot = 0 on a whole interval of the path")
 
 /// Every way an ffplan call can fail. Ok is zero.
 enum class ErrorCode : int {
