@@ -11,6 +11,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from . import _core
 from ._core import GeneralPlan, Plan, SystemParams, simulate
 
 __all__ = ["SensitivityRecord", "sensitivity", "PARAM_FIELDS", "perturbed"]
@@ -39,10 +40,6 @@ def perturbed(params: SystemParams, name: str, fraction: float) -> SystemParams:
     fields = {g: getattr(params, g).copy() for g in ("m", "I", "l", "r")}
     fields[group][idx] *= 1.0 + fraction
     return SystemParams(**fields)
-
-
-def _joint_angles(theta: np.ndarray) -> np.ndarray:
-    return np.array([theta[1] - theta[0], theta[2] - theta[1]])
 
 
 def sensitivity(
@@ -75,11 +72,11 @@ def sensitivity(
     for n in names:
         if n not in PARAM_FIELDS:
             raise ValueError(f"names: unknown parameter {n!r} (expected one of {', '.join(PARAM_FIELDS)})")
-    q_fin = _joint_angles(np.asarray(plan.theta_fin))
+    q_fin = _core.relative_angles(np.asarray(plan.theta_fin))
     out = []
     for n in names:
         for f in fracs:
             sim = simulate(params, plan, true_params=perturbed(params, n, f), full_model=False, n_out=2)
-            q_T = _joint_angles(sim.theta[-1])
+            q_T = _core.relative_angles(sim.theta[-1])
             out.append(SensitivityRecord(n, f, float(sim.final_attitude_error), float(np.max(np.abs(q_T - q_fin)))))
     return out
