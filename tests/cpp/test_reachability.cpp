@@ -97,7 +97,7 @@ TEST_CASE("reachable_attitudes matches a brute-force (theta0_fin, b4) grid", "[r
         }
     CHECK(r.value.lo / kDeg == Approx(lo).margin(xs));
     CHECK(r.value.hi / kDeg == Approx(hi).margin(xs));
-    // Inside the single-segment physical bound of NOTES.md.
+    // Inside the single-segment physical bound (docs/theory.md, Sec. 3).
     CHECK(r.value.lo > r.value.bound_lo);
     CHECK(r.value.hi < r.value.bound_hi);
     // The b4 reported at each end nearly reaches it: at 1e-6 rad inside, that b4's neighbourhood is feasible.

@@ -77,7 +77,7 @@ class Reference:
         """Ends of the reachable theta0_fin: a grid over the single-segment bound, then bisection at the edges."""
         a = self.a
         dw = self.w_fin - self.w_in
-        xc = (self.u_in - a[1] * dw - self.u_fin(0.0)) / a[0]  # NOTES.md: u_fin - u_in = -int v dw, |h| <= 1
+        xc = (self.u_in - a[1] * dw - self.u_fin(0.0)) / a[0]  # docs/theory.md Sec. 3: u_fin - u_in = -int v dw, |h| <= 1
         half = 2 * a[3] * abs(dw) / a[0]
         xs = np.arange(xc - half, xc + half, step)
         ok = np.array([self.b4_window(x, lo, hi) is not None for x in xs])
