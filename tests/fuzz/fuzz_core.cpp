@@ -115,6 +115,39 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     require_error_has_message(ra);
     if (ra && !ra.value.empty) require(all_finite_(ra.value.lo) && all_finite_(ra.value.hi) && ra.value.lo < ra.value.hi);
   }
+  // The front door: every plan it returns ends at its goal (kGoalTolerance), whatever the inputs.
+  {
+    const auto model = make_model(p);
+    require_error_has_message(model);
+    if (model) {
+      auto rq = PlanRequest<double>::with_b4(a, b, T, b4);
+      if (data[0] & 4) rq = PlanRequest<double>::max_margin(a, b, T);
+      if ((data[0] & 8) && size % 8 == 0) rq.method = MethodChoice::Numeric;
+      rq.min_margin = (data[0] & 16) ? std::fabs(t) : 0.0;
+      PlanReport<double> rep;
+      const auto fr = plan(model.value, rq, &rep);
+      require_error_has_message(fr);
+      if (fr) {
+        const auto end = evaluate(fr.value, fr.value.T);
+        require(end.ok());
+        require((end.value.theta - b).cwiseAbs().maxCoeff() <= kGoalTolerance);
+        require(rep.end_error <= kGoalTolerance && (!rep.has_margin || rep.margin >= rq.min_margin));
+      } else {
+        require(category(fr.code()) != ErrorCategory::None);
+      }
+    }
+  }
+  // The range policy: a check passes exactly when every component is finite and within its limit.
+  {
+    const Vector3<double> x(a(0) * 1e3, T, t);
+    const bool in = std::isfinite(x(0)) && std::isfinite(x(1)) && std::isfinite(x(2)) && std::fabs(x(0)) <= kMaxRate &&
+                    std::fabs(x(1)) <= kMaxRate && std::fabs(x(2)) <= kMaxRate;
+    const Status sr = check_rates(x);
+    require(sr.ok() == in);
+    if (!sr) require(sr.index >= 0 && sr.index < 3 && category(sr.code) == ErrorCategory::Input);
+    const Status sa = check_angles(b);
+    if (sa) require(detail::all_finite(b) && detail::angles_in_range(b));
+  }
   const InertiaConstants<double> k = inertia_constants(p);
   if (ps) {
     const Vector2<double> q(a(0), a(1)), qd(a(2), b(0)), qdd(b(1), b(2));
