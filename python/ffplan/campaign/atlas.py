@@ -147,16 +147,14 @@ class AtlasResult:
         from .figures import write_frame
         return write_frame(self.table.rename(columns={"x": self.x_name, "y": self.y_name}), path, "atlas", format)
 
-    def write_figure(self, folder: str | Path) -> Path:
-        """atlas.png: heat maps of lo, hi and width (deg) over the grid. Needs matplotlib."""
+    def write_figures(self, folder: str | Path) -> list[Path]:
+        """atlas.png: heat maps of lo, hi and width (deg) over the grid. Needs matplotlib (ImportError otherwise)."""
         from .figures import atlas_figure
-        return atlas_figure(self, Path(folder))
+        return [atlas_figure(self, Path(folder))]
 
     def save(self, folder: str | Path, figures: bool = True) -> list[Path]:
-        out = [self.write_table(folder)]
-        if figures:
-            out.append(self.write_figure(folder))
-        return out
+        """The table and (figures=True) atlas.png in folder."""
+        return [self.write_table(folder)] + (self.write_figures(folder) if figures else [])
 
     def __repr__(self) -> str:
         st = self.table["status"]

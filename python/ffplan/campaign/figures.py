@@ -121,8 +121,7 @@ def atlas_figure(result, folder: Path) -> Path:
     for ax, (c, title) in zip(axes[0], panels):
         z = np.full(shape, np.nan)
         z[t["iy"].to_numpy(), t["ix"].to_numpy()] = np.rad2deg(t[c].to_numpy())
-        cmap = plt.get_cmap("viridis").copy()
-        cmap.set_bad("lightgrey")
+        cmap = plt.get_cmap("viridis").with_extremes(bad="lightgrey")
         im = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(z), cmap=cmap, shading="flat")
         fig.colorbar(im, ax=ax, label="deg")
         ax.set_xlabel(result.x_name)
