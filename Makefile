@@ -9,7 +9,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ python3 python3-venv python3-dev \
   clang-14 libclang-rt-14-dev
-PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy
+PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy distributed pandas pyarrow tqdm
 # Test-only, optional: the Pinocchio cross-check is skipped where it cannot be installed.
 PIP_OPTIONAL := pin
 
@@ -94,6 +94,7 @@ bench: deps venv
 	cmake --build $(BENCH_BUILD) -j $(JOBS)
 	./$(BENCH_BUILD)/bench/bench_core
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
+	@if [ -f bench/bench_campaign.py ]; then $(PY) bench/bench_campaign.py; fi
 
 clean:
 	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out

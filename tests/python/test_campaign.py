@@ -262,3 +262,12 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     assert "unknown section [dispersions]" in capsys.readouterr().err
     assert campaign_cli.main(["atlas", "--x", "m0", "1", "2", "x", "--y", "l1", "1", "2", "2"]) == 2
     assert "--x" in capsys.readouterr().err
+
+
+def test_progress_bar_only_on_request_or_a_terminal(params, paper_plan, capsys):
+    pytest.importorskip("tqdm")
+    disp = {"I0": ("normal", 0.01)}
+    campaign.monte_carlo(params, paper_plan, 8, disp, client="serial", n_out=5)  # stderr is not a terminal here
+    assert capsys.readouterr().err == ""
+    campaign.monte_carlo(params, paper_plan, 8, disp, client="serial", n_out=5, progress=True)
+    assert "8/8" in capsys.readouterr().err

@@ -346,13 +346,16 @@ def monte_carlo(params: SystemParams, plan, n: int, dispersion: Mapping, seed: i
 
 
 def _run(params, plan, n, dists, seed, sim_options, eng, out, chunk_size, progress, t0) -> MonteCarloResult:
-    # The nominal run: checks the options with the core (one ValueError) and times one simulation.
-    tp = time.perf_counter()
-    try:
-        nom = simulate(params, plan, **dict(sim_options))
-    except FfplanError as e:
-        raise ValueError(f"the nominal simulation fails ({e}); check rtol, atol, max_steps") from None
-    seconds_per_run = time.perf_counter() - tp
+    # The nominal run: checks the options with the core (one ValueError) and times a simulation (best of 3).
+    times = []
+    for _ in range(3):
+        tp = time.perf_counter()
+        try:
+            nom = simulate(params, plan, **dict(sim_options))
+        except FfplanError as e:
+            raise ValueError(f"the nominal simulation fails ({e}); check rtol, atol, max_steps") from None
+        times.append(time.perf_counter() - tp)
+    seconds_per_run = min(times)
     nominal = {"final_attitude_error": nom.final_attitude_error, "peak_tracking_error": nom.max_tracking_error,
                "final_joint_error": float(np.max(np.abs(_joints(np.asarray(nom.theta[-1])) -
                                                         _joints(np.asarray(plan.theta_fin)))))}
