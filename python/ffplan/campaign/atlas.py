@@ -19,6 +19,7 @@ import numpy as np
 from .._core import FfplanError, SystemParams, reachable_attitudes
 from ..analysis import PARAM_FIELDS
 from . import engine as _engine
+from .dispersion import fields_of
 
 __all__ = ["atlas", "AtlasResult", "DesignAxis", "design_axis"]
 
@@ -74,7 +75,7 @@ class _AtlasJob:
 
 
 def cell_params(job: _AtlasJob, ix: int, iy: int) -> dict[str, np.ndarray]:
-    fields = {g: getattr(job.params, g).copy() for g in ("m", "I", "l", "r")}
+    fields = fields_of(job.params)
     job.x.apply(fields, job.x.values[ix])
     job.y.apply(fields, job.y.values[iy])
     return fields
@@ -204,7 +205,7 @@ def atlas(params: SystemParams, theta_in, theta1_fin: float, theta2_fin: float, 
     job = _AtlasJob(params, tuple(map(float, th_in)), t1, t2, ax, ay, bounds, int(degree))
     for which, axis in (("x", ax), ("y", ay)):  # each value alone on the nominal system: the core's validation
         for v in axis.values:
-            fields = {g: getattr(params, g).copy() for g in ("m", "I", "l", "r")}
+            fields = fields_of(params)
             axis.apply(fields, v)
             try:
                 SystemParams(**fields)

@@ -24,7 +24,7 @@ import numpy as np
 from .._core import FfplanError, SystemParams
 from ..analysis import PARAM_FIELDS
 
-__all__ = ["Distribution", "KEYS", "PARAM_KEYS", "ANGLE_KEYS", "parse_dispersion", "draw", "true_params"]
+__all__ = ["Distribution", "KEYS", "PARAM_KEYS", "ANGLE_KEYS", "parse_dispersion", "draw", "true_params", "fields_of"]
 
 PARAM_KEYS = tuple(PARAM_FIELDS)  # m0 m1 m2 I0 I1 I2 l0 l1 l2 r0 r1 r2
 ANGLE_KEYS = ("theta0_in", "q1_in", "q2_in")
@@ -59,6 +59,11 @@ class Distribution:
 
     def apply(self, nominal: float, x: float) -> float:
         return nominal * (1.0 + x) if self.mode == "relative" else nominal + x
+
+
+def fields_of(params: SystemParams) -> dict[str, np.ndarray]:
+    """Copies of the fields m, I, l, r of params (to change and pass to SystemParams(**fields))."""
+    return {g: getattr(params, g).copy() for g in ("m", "I", "l", "r")}
 
 
 def _fmt_spec(spec) -> str:
@@ -98,7 +103,7 @@ def _check_physical(d: Distribution, params: SystemParams) -> None:
                          f"absolute one in {_UNITS[group]}, e.g. ('normal', 0.01, 'absolute')")
     rng = "its 3-sigma range" if d.kind == "normal" else "its range"
     for x in (-d.extent(), d.extent()):
-        fields = {g: getattr(params, g).copy() for g in ("m", "I", "l", "r")}
+        fields = fields_of(params)
         fields[group][idx] = d.apply(nominal, x)
         try:
             SystemParams(**fields)
@@ -144,7 +149,7 @@ def draw(dists: tuple[Distribution, ...], seed: int, run: int) -> np.ndarray:
 
 def true_params(params: SystemParams, dists: tuple[Distribution, ...], x: np.ndarray) -> dict[str, np.ndarray]:
     """The fields m, I, l, r of the dispersed system (not yet validated: the caller builds SystemParams)."""
-    fields = {g: getattr(params, g).copy() for g in ("m", "I", "l", "r")}
+    fields = fields_of(params)
     for d, xi in zip(dists, x):
         if d.key in PARAM_FIELDS:
             group, idx = PARAM_FIELDS[d.key]

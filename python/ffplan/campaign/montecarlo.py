@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import _core
 from .._core import FfplanError, GeneralPlan, Plan, SystemParams, simulate
-from ..analysis import PARAM_FIELDS
+from ..analysis import PARAM_FIELDS, _joint_angles
 from . import engine as _engine
 from .dispersion import ANGLE_KEYS, Distribution, check_seed, draw, parse_dispersion, true_params
 
@@ -119,10 +119,6 @@ class _Job:
         return pl
 
 
-def _joints(theta: np.ndarray) -> np.ndarray:
-    return np.array([theta[1] - theta[0], theta[2] - theta[1]])
-
-
 def run_chunk(job: _Job, start: int, stop: int) -> dict[str, np.ndarray]:
     """Runs start..stop-1 of a campaign (on a worker or here): the table's columns for those runs."""
     pl = job.plan()
@@ -130,7 +126,7 @@ def run_chunk(job: _Job, start: int, stop: int) -> dict[str, np.ndarray]:
     full = bool(opts.get("full_model"))
     th_in = np.asarray(pl.theta_in, dtype=float)
     th_fin = np.asarray(pl.theta_fin, dtype=float)
-    q_in, q_fin = _joints(th_in), _joints(th_fin)
+    q_in, q_fin = _joint_angles(th_in), _joint_angles(th_fin)
     n = stop - start
     sampled = np.full((n, len(job.dists)), np.nan)
     res_names = ("final_attitude_error",) + OFFSET_COLUMNS + ("final_joint_error", "peak_tracking_error") + \
@@ -166,7 +162,7 @@ def run_chunk(job: _Job, start: int, stop: int) -> dict[str, np.ndarray]:
             reason.append(str(e))
             continue
         th_T = np.asarray(sim.theta[-1])
-        dq = _joints(th_T) - q_fin
+        dq = _joint_angles(th_T) - q_fin
         vals = [sim.final_attitude_error, th_T[0] - th_fin[0], dq[0], dq[1], np.max(np.abs(dq)),
                 sim.max_tracking_error]
         if full:
@@ -357,8 +353,8 @@ def _run(params, plan, n, dists, seed, sim_options, eng, out, chunk_size, progre
         times.append(time.perf_counter() - tp)
     seconds_per_run = min(times)
     nominal = {"final_attitude_error": nom.final_attitude_error, "peak_tracking_error": nom.max_tracking_error,
-               "final_joint_error": float(np.max(np.abs(_joints(np.asarray(nom.theta[-1])) -
-                                                        _joints(np.asarray(plan.theta_fin)))))}
+               "final_joint_error": float(np.max(np.abs(_joint_angles(np.asarray(nom.theta[-1])) -
+                                                        _joint_angles(np.asarray(plan.theta_fin)))))}
     source = portable_plan(plan)
     blob = pickle.dumps((source, params, dists, sim_options))
     token = hashlib.sha256(blob).hexdigest()[:16]
