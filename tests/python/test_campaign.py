@@ -271,3 +271,27 @@ def test_progress_bar_only_on_request_or_a_terminal(params, paper_plan, capsys):
     assert capsys.readouterr().err == ""
     campaign.monte_carlo(params, paper_plan, 8, disp, client="serial", n_out=5, progress=True)
     assert "8/8" in capsys.readouterr().err
+
+
+def test_offset_mount_plans_and_r0_dispersion(params):
+    po = ffplan.SystemParams(params.m, params.I, params.l, [0.5, 0.5, 0.5])
+    gp = ffplan.plan(po, THETA_IN, THETA_FIN, T)  # a GeneralPlan (numeric fallback for this goal)
+    r = campaign.monte_carlo(po, gp, 4, {"r0": ("normal", 0.01, "absolute"), "I0": ("normal", 0.01)}, **FAST)
+    row = r.table.iloc[3]
+    true = ffplan.SystemParams(params.m, [row["I0"], *params.I[1:]], params.l, [row["r0"], 0.5, 0.5])
+    sim = ffplan.simulate(po, gp, true_params=true, n_out=5, full_model=False)
+    assert row["final_attitude_error"] == sim.final_attitude_error and row["status"] == "ok"
+
+
+def test_what_travels_to_workers_pickles_and_rebuilds_the_same_plan(params, paper_plan):
+    import pickle
+
+    from ffplan.campaign.montecarlo import portable_plan
+
+    po = ffplan.SystemParams(params.m, params.I, params.l, [0.5, 0.5, 0.5])
+    for pl in (paper_plan, ffplan.plan(params, THETA_IN, THETA_FIN, T, b4=None, degree=5),
+               ffplan.plan(po, THETA_IN, THETA_FIN, T)):
+        src = pickle.loads(pickle.dumps(portable_plan(pl)))
+        back = src if isinstance(src, type(pl)) else src.build()
+        t = np.linspace(0, T, 33)
+        np.testing.assert_array_equal(back.sample(t).tau, pl.sample(t).tau)
