@@ -69,7 +69,7 @@ def main():
             t = time.perf_counter()
             r = monte_carlo(p, pl, RUNS_CLUSTER, cfg.dispersion, client=client, progress=False)
             wall = time.perf_counter() - t
-            rates[workers] = (RUNS_CLUSTER / wall, r.stats["chunk_size"], r.stats["chunks_run"])
+            rates[workers] = (RUNS_CLUSTER / wall, r.stats["chunk_size"], r.stats["chunks_run"], r.stats["overhead"])
             if workers == 2:
                 # per-task cost of the scheduler: empty chunks (run range of length 0) of the same job
                 n_tasks = 200
@@ -78,9 +78,9 @@ def main():
                 client.gather(futs)
                 per_task = (time.perf_counter() - t) / n_tasks * workers  # worker-seconds per task
                 chunk_seconds = r.stats["chunk_size"] * t_chunk
-    for workers, (rate, cs, nc) in rates.items():
+    for workers, (rate, cs, nc, ov) in rates.items():
         rows.append((f"LocalCluster, {workers} worker process{'es' if workers > 1 else ''}, {RUNS_CLUSTER} runs "
-                     f"({nc} chunks of {cs})", f"{1e3 / rate:.2f} ms wall per run", f"{rate:.0f} sim/s "
+                     f"({nc} chunks of {cs}; slot time outside chunks {100 * ov:.0f} %)", f"{1e3 / rate:.2f} ms wall per run", f"{rate:.0f} sim/s "
                      f"({rate / workers:.0f} per core)", f"{rate * t_plain:.2f}x"))
     speedup = rates[2][0] / rates[1][0]
     overhead = per_task / chunk_seconds

@@ -130,8 +130,9 @@ def _engine_kwargs(args) -> dict:
 def _ran_on(stats: dict) -> str:
     where = "this process" if stats["mode"] == "serial" else f"Dask, {stats['workers']} worker threads"
     resumed = f", {stats['runs_resumed']} resumed from --out" if stats["runs_resumed"] else ""
+    over = "" if math.isnan(stats["overhead"]) else f" (overhead {100 * stats['overhead']:.0f} % of compute)"
     return (f"ran on {where}: {stats['chunks_run']} chunks of up to {stats['chunk_size']} runs{resumed}, "
-            f"{stats['seconds']:.1f} s")
+            f"{stats['seconds']:.1f} s{over}")
 
 
 def _write_outputs(result, out: Path, figures: bool) -> list[Path]:

@@ -26,6 +26,7 @@ import math
 import os
 import re
 import sys
+import time
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -126,18 +127,18 @@ class Engine:
     def serial(self) -> bool:
         return self.client is None
 
-    def run(self, fn: Callable, job, ranges: list[tuple[int, int]]) -> Iterator[tuple[int, int, Columns]]:
-        """fn(job, a, b) for every range, yielding (a, b, columns) as chunks finish."""
+    def run(self, fn: Callable, job, ranges: list[tuple[int, int]]) -> Iterator[tuple[int, int, Columns, float]]:
+        """fn(job, a, b) for every range, yielding (a, b, columns, compute seconds) as chunks finish."""
         if self.serial:
             for a, b in ranges:
-                yield a, b, fn(job, a, b)
+                yield (a, b, *timed(fn, job, a, b))
             return
         from distributed import as_completed
-        futures = {self.client.submit(fn, job, a, b, pure=False): (a, b) for a, b in ranges}
+        futures = {self.client.submit(timed, fn, job, a, b, pure=False): (a, b) for a, b in ranges}
         try:
             for fut in as_completed(futures):
                 a, b = futures[fut]
-                yield a, b, fut.result()
+                yield (a, b, *fut.result())
         finally:
             self.client.cancel(list(futures))
 
@@ -154,6 +155,13 @@ class Engine:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def timed(fn: Callable, job, a: int, b: int) -> tuple[Columns, float]:
+    """fn(job, a, b) and the seconds it took where it ran (for the overhead figure; never in the table)."""
+    t = time.perf_counter()
+    cols = fn(job, a, b)
+    return cols, time.perf_counter() - t
 
 
 def plan_chunks(missing: list[tuple[int, int]], chunk_size: int) -> list[tuple[int, int]]:
@@ -288,14 +296,21 @@ def execute(fn: Callable, job, n: int, *, engine: Engine, seconds_per_run: float
         chunk_size = auto_chunk_size(todo or 1, seconds_per_run, engine.workers())
     ranges = plan_chunks(missing, chunk_size)
     bar = progress_bar(n, n - todo, progress, desc)
+    compute = 0.0
+    t0 = time.perf_counter()
     try:
-        for a, b, cols in engine.run(fn, job, ranges):
+        for a, b, cols, seconds in engine.run(fn, job, ranges):
             if store is not None:
                 store.save(a, b, cols)
             done.append((a, b, cols))
+            compute += seconds
             bar.update(b - a)
     finally:
         bar.close()
-    stats = {"mode": "serial" if engine.serial else "dask", "workers": engine.workers(), "chunk_size": chunk_size,
-             "chunks_run": len(ranges), "runs_resumed": n - todo}
+    wall = time.perf_counter() - t0
+    slots = engine.workers()
+    stats = {"mode": "serial" if engine.serial else "dask", "workers": slots, "chunk_size": chunk_size,
+             "chunks_run": len(ranges), "runs_resumed": n - todo, "compute_seconds": compute, "wall_seconds": wall,
+             # worker time not spent in the chunks (scheduling, transfer, idle tail), per second of compute
+             "overhead": (wall * slots - compute) / compute if compute > 0 else math.nan}
     return concat(done, n), stats

@@ -200,7 +200,10 @@ class MonteCarloResult:
         self.nominal = nominal  #: the errors of the undispersed system (the plan's own integration error), rad
         self.dispersion = {d.key: tuple(d.spec()) for d in dists}
         self.seed = seed
-        self.stats = stats  #: how it ran: mode, workers, chunk_size, chunks_run, runs_resumed, seconds
+        #: how it ran: mode ('serial' or 'dask'), workers (parallel slots), chunk_size, chunks_run, runs_resumed,
+        #: compute_seconds (inside the chunks), wall_seconds (of the chunk phase), overhead (slot time outside the
+        #: chunks per compute second: scheduling, transfers, the idle tail), seconds (the whole call)
+        self.stats = stats
 
     @property
     def ok(self):
