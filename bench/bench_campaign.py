@@ -7,6 +7,7 @@ maneuver, the dispersion of python/ffplan/data/montecarlo_example.toml, n_out = 
 1e-10).
 """
 import os
+import statistics
 import sys
 import time
 
@@ -19,6 +20,7 @@ from ffplan.campaign.dispersion import draw, parse_dispersion, true_params
 from ffplan.campaign.montecarlo import _Job, portable_plan, run_chunk
 
 RUNS_SERIAL = 400
+BATCH, BATCHES = 60, 7
 RUNS_CLUSTER = 1600
 CLUSTER_CORES = 256  # the cluster "on paper": e.g. 8 nodes x 32 cores
 
@@ -36,23 +38,27 @@ def main():
     opts = (("rtol", 1e-10), ("atol", 1e-12), ("n_out", 101), ("full_model", False), ("max_steps", 500000))
     job = _Job(portable_plan(pl), p, dists, 0, opts, "bench")
 
-    # 1. baseline: plain simulate calls on pre-built systems (what a hand-written loop does)
-    systems = [ffplan.SystemParams(**true_params(p, dists, draw(dists, 0, i))) for i in range(RUNS_SERIAL)]
-    t = time.perf_counter()
-    for s in systems:
-        ffplan.simulate(p, pl, true_params=s, n_out=101, full_model=False)
-    t_plain = (time.perf_counter() - t) / RUNS_SERIAL
-    # 2. the campaign's chunk function in this process (sampling, building, simulating, tabulating)
-    t = time.perf_counter()
-    run_chunk(job, 0, RUNS_SERIAL)
-    t_chunk = (time.perf_counter() - t) / RUNS_SERIAL
-    # 3. monte_carlo serial end to end (probe, chunking, DataFrame)
+    # 1. baseline: plain simulate calls on pre-built systems (what a hand-written loop does), and 2. the campaign's
+    # chunk function on the same runs (sampling, building, simulating, tabulating): alternating batches, medians
+    systems = [ffplan.SystemParams(**true_params(p, dists, draw(dists, 0, i))) for i in range(BATCH)]
+    plain, chunk = [], []
+    for _ in range(BATCHES):
+        t = time.perf_counter()
+        for s in systems:
+            ffplan.simulate(p, pl, true_params=s, n_out=101, full_model=False)
+        plain.append((time.perf_counter() - t) / BATCH)
+        t = time.perf_counter()
+        run_chunk(job, 0, BATCH)
+        chunk.append((time.perf_counter() - t) / BATCH)
+    t_plain, t_chunk = statistics.median(plain), statistics.median(chunk)
+    # 3. monte_carlo serial end to end (probe, chunking, DataFrame; pandas already imported by a first call)
+    monte_carlo(p, pl, 4, cfg.dispersion, client="serial", progress=False)
     t = time.perf_counter()
     monte_carlo(p, pl, RUNS_SERIAL, cfg.dispersion, client="serial", progress=False)
     t_mc_serial = (time.perf_counter() - t) / RUNS_SERIAL
 
     rows = []
-    rows.append(("one simulation, plain `ffplan.simulate` loop (baseline)", f"{t_plain * 1e3:.2f} ms",
+    rows.append((f"one simulation, plain `ffplan.simulate` loop (baseline; median of {BATCHES} x {BATCH})", f"{t_plain * 1e3:.2f} ms",
                  f"{1 / t_plain:.0f} sim/s", "1.00x"))
     rows.append(("one run of the campaign's chunk function (sample + SystemParams + simulate + row)",
                  f"{t_chunk * 1e3:.2f} ms", f"{1 / t_chunk:.0f} sim/s", f"{t_plain / t_chunk:.2f}x"))

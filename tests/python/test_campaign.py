@@ -233,8 +233,11 @@ def test_atlas_bad_input_and_failed_cells(params, tmp_path):
 
 # --- CLI (through its own entry, python -m ffplan.campaign) ----------------------------------------------
 def test_cli_montecarlo_and_atlas(tmp_path, capsys):
+    assert campaign_cli.main(["montecarlo", "--example-config"]) == 0
+    text = capsys.readouterr().out
+    assert text == campaign_config.example_text() and "[dispersion]" in text
     cfg = tmp_path / "mc.toml"
-    text = campaign_config.example_text().replace("runs = 1000", "runs = 12")
+    text = text.replace("runs = 1000", "runs = 12")
     cfg.write_text(text)
     rc = campaign_cli.main(["montecarlo", "--config", str(cfg), "--scheduler", "serial", "--out", str(tmp_path / "o"),
                             "--n-out", "5"])
@@ -262,6 +265,8 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     assert "unknown section [dispersions]" in capsys.readouterr().err
     assert campaign_cli.main(["atlas", "--x", "m0", "1", "2", "x", "--y", "l1", "1", "2", "2"]) == 2
     assert "--x" in capsys.readouterr().err
+    assert campaign_cli.main(["montecarlo"]) == 2
+    assert "needs --config" in capsys.readouterr().err
 
 
 def test_progress_bar_only_on_request_or_a_terminal(params, paper_plan, capsys):

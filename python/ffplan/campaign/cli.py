@@ -55,9 +55,11 @@ def register(subparsers) -> None:
                           "table (one row per run: sampled parameters, final attitude and joint errors, peak "
                           "tracking error; Parquet if pyarrow is installed, else CSV), summary.csv (mean, sigma, "
                           "99.7th percentile), histograms.png and scatter.png to --out; a finished chunk there is "
-                          "never recomputed, so an interrupted campaign resumes. Start from `python -c \"import "
-                          "ffplan.campaign.config as c; print(c.example_text())\" > mc.toml`."))
-    mc.add_argument("--config", metavar="FILE.toml", type=Path, required=True, help="the campaign file")
+                          "never recomputed, so an interrupted campaign resumes. Start from `ffplan montecarlo "
+                          "--example-config > mc.toml`."))
+    mc.add_argument("--config", metavar="FILE.toml", type=Path, default=None, help="the campaign file (required)")
+    mc.add_argument("--example-config", action="store_true",
+                    help="print the example campaign file (the paper's maneuver, mass-property dispersions) and exit")
     mc.add_argument("--runs", metavar="N", type=int, default=None, help="override [campaign] runs")
     mc.add_argument("--seed", metavar="S", type=int, default=None, help="override [campaign] seed")
     mc.add_argument("--n-out", metavar="N", type=int, default=None, help="override [campaign] n_out")
@@ -145,12 +147,25 @@ def _write_outputs(result, out: Path, figures: bool) -> list[Path]:
     return paths
 
 
+def _width(key: str, w: float, mode: str) -> str:
+    if mode == "relative":
+        return f"{100 * w:g} %"
+    if key.endswith("_in"):
+        return f"{np.rad2deg(w):g} deg"
+    return f"{w:g} {dict(m='kg', I='kg m^2', l='m', r='m')[key[0]]}"
+
+
 @_guard
 def run_montecarlo(args) -> int:
     """``ffplan montecarlo``: the campaign of a file; prints the summary (deg), writes table, summary, PNGs."""
-    from .config import load_campaign
+    from .config import example_text, load_campaign
     from .montecarlo import OFFSET_COLUMNS, monte_carlo
 
+    if args.example_config:
+        sys.stdout.write(example_text())
+        return EXIT_OK
+    if args.config is None:
+        raise _Usage("montecarlo needs --config FILE.toml (start from: ffplan montecarlo --example-config > mc.toml)")
     cfg = load_campaign(args.config)
     runs = cfg.runs if args.runs is None else args.runs
     seed = cfg.seed if args.seed is None else args.seed
@@ -163,8 +178,7 @@ def run_montecarlo(args) -> int:
     r = monte_carlo(m.params, plan, runs, cfg.dispersion, seed=seed, out=args.out, n_out=n_out,
                     full_model=cfg.full_model, **_engine_kwargs(args))
     s = r.summary
-    disp = ", ".join(f"{k} {v[0]} {v[1]:g}{' abs' if v[2] == 'absolute' and k[0] in 'mIlr' else ''}"
-                     for k, v in r.dispersion.items())
+    disp = ", ".join(f"{k} {kind} {_width(k, w, mode)}" for k, (kind, w, mode) in r.dispersion.items())
     print(f"Monte Carlo of {args.config}: {s.attrs['n']} runs ({s.attrs['n_failed']} failed), seed {seed}")
     print(f"  dispersed: {disp}")
     print(f"  {_ran_on(r.stats)}")
