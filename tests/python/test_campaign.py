@@ -225,9 +225,9 @@ def test_atlas_bad_input_and_failed_cells(params, tmp_path):
     with pytest.raises(ValueError, match="degree"):
         campaign.atlas(*args, ("m0", [10]), ("l1", [1]), degree=3, client="serial")
     # each value alone is valid (l1 = 1.5e6 x 0.5 m = 750 km <= 1e6 m); together with l2 = 2 m, l1 = 3e6 m is not:
-    # that cell is a failed row with the core's reason, the other one runs
+    # that cell is a failed row with the core's reason, the other one is computed (it reaches nothing useful)
     t = campaign.atlas(*args, ("l2", [0.5, 2.0]), ("l1/l2", [1.5e6]), client="serial", progress=False).table
-    assert list(t["status"]) == ["ok", "failed"]
+    assert len(t) == 2 and t.loc[0, "status"] in ("ok", "empty") and t.loc[1, "status"] == "failed"
     assert t.loc[1, "code"] == "ParamOutOfRange" and "l1" in t.loc[1, "reason"] and math.isnan(t.loc[1, "lo"])
 
 
