@@ -22,7 +22,7 @@ from ffplan.campaign.montecarlo import _Job, portable_plan, run_chunk
 RUNS_SERIAL = 400
 BATCH, BATCHES = 60, 7
 RUNS_CLUSTER = 1600
-CLUSTER_CORES = 256  # the cluster "on paper": e.g. 8 nodes x 32 cores
+CLUSTER_CORES = (64, 256, 1024)  # clusters "on paper": e.g. 2, 8, 32 nodes of 32 cores
 
 
 def main():
@@ -69,7 +69,7 @@ def main():
     rates = {}
     for workers in (1, 2):
         with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                      dashboard_address=None, silence_logs=50) as cluster, \
+                                      dashboard_address=":0", silence_logs=50) as cluster, \
                 distributed.Client(cluster) as client:
             monte_carlo(p, pl, 8 * workers, cfg.dispersion, client=client, chunk_size=1, progress=False)  # warm up
             t = time.perf_counter()
@@ -101,12 +101,12 @@ def main():
     print(f"  speed-up 1 -> 2 workers: {speedup:.2f}x")
     print(f"  scheduler cost per task: {per_task * 1e3:.2f} ms of worker time; an automatic chunk "
           f"({rates[2][1]} runs) computes {chunk_seconds * 1e3:.0f} ms: overhead {100 * overhead:.1f} % (goal < 10 %)")
-    per_core = rates[2][0] / 2
-    for cores in (CLUSTER_CORES,):
+    per_core = max(rates[1][0], rates[2][0] / 2)  # the better per-core rate measured (the other suffers more load)
+    for cores in CLUSTER_CORES:
         hours = 1e7 / (per_core * cores) / 3600
-        print(f"  on paper: 10^7 runs at the measured {per_core:.0f} sim/s per core on {cores} cores: "
-              f"{hours:.2f} h ({1e7 / per_core / 3600:.0f} core-hours)")
-
+        print(f"  on paper: 10^7 runs at {per_core:.0f} sim/s per core (measured above) on {cores} cores, "
+              f"{100 * overhead:.0f} % overhead: {hours * (1 + overhead):.2f} h")
+    print(f"  ({1e7 / per_core / 3600:.0f} core-hours in all)")
 
 if __name__ == "__main__":
     main()

@@ -17,7 +17,7 @@ N, N_OUT = 120, 5
 
 @pytest.fixture(scope="module")
 def client():
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                                        silence_logs=50)
     c = distributed.Client(cluster)
     yield c
@@ -88,3 +88,11 @@ def test_unreachable_scheduler_is_a_value_error(params, paper_plan):
         port = s.getsockname()[1]
     with pytest.raises(ValueError, match=rf"scheduler 'tcp://127.0.0.1:{port}': cannot connect within 0.5 s"):
         campaign.monte_carlo(params, paper_plan, 10, DISP, client=f"tcp://127.0.0.1:{port}", connect_timeout=0.5)
+
+
+def test_a_local_cluster_of_its_own(params, paper_plan, serial_table):
+    # client='local': the campaign starts a LocalCluster (here 1 worker process) and closes it at the end
+    r = campaign.monte_carlo(params, paper_plan, N, DISP, seed=11, client="local", n_workers=1, n_out=N_OUT,
+                             progress=False)
+    assert r.stats["mode"] == "dask" and r.stats["workers"] == 1
+    pd.testing.assert_frame_equal(r.table, serial_table, check_exact=True)

@@ -118,7 +118,7 @@ class Engine:
             distributed = self._distributed()
             import logging
             cluster = distributed.LocalCluster(n_workers=self.n_workers or _cores(), threads_per_worker=1,
-                                               processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+                                               processes=True, dashboard_address=":0", silence_logs=logging.ERROR)
             self._owned.append(cluster)
             self.client = distributed.Client(cluster)
             self._owned.insert(0, self.client)

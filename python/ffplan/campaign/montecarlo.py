@@ -322,8 +322,8 @@ def monte_carlo(params: SystemParams, plan, n: int, dispersion: Mapping, seed: i
     t0 = time.perf_counter()
     if not isinstance(params, SystemParams):
         raise ValueError(f"params must be a SystemParams, got {type(params).__name__}")
-    if not isinstance(plan, (Plan, GeneralPlan)):
-        raise ValueError(f"plan must be a Plan or GeneralPlan (ffplan.plan), got {type(plan).__name__}")
+    if not all(hasattr(plan, a) for a in ("params", "theta_in", "theta_fin", "T", "sample")):
+        raise ValueError(f"plan must be what ffplan.plan returns (a Plan or GeneralPlan), got {type(plan).__name__}")
     if not _same_params(params, plan.params):
         raise ValueError("params must be the SystemParams the plan was made for (plan.params): the feed-forward "
                          "torques are the plan's; the dispersion describes the simulated systems")
@@ -353,18 +353,20 @@ def _run(params, plan, n, dists, seed, sim_options, eng, out, chunk_size, progre
             nom = simulate(params, plan, **dict(sim_options))
         except FfplanError as e:
             raise ValueError(f"the nominal simulation fails ({e}); check rtol, atol, max_steps") from None
+        except TypeError as e:  # a plan type simulate does not take
+            raise ValueError(f"plan: {e}") from None
         times.append(time.perf_counter() - tp)
     seconds_per_run = min(times)
     nominal = {"final_attitude_error": nom.final_attitude_error, "peak_tracking_error": nom.max_tracking_error,
                "final_joint_error": float(np.max(np.abs(_joint_angles(np.asarray(nom.theta[-1])) -
                                                         _joint_angles(np.asarray(plan.theta_fin)))))}
-    source = portable_plan(plan)
-    blob = pickle.dumps((source, params, dists, sim_options))
-    token = hashlib.sha256(blob).hexdigest()[:16]
-    job = _Job(source, params, dists, seed, sim_options, token)
     store = None
     if out is not None:
         store = _engine.Store(out, "montecarlo", _fingerprint(plan, params, dists, seed, sim_options))
+    eng.open(n * seconds_per_run)  # where the runs go (from an upper bound of the work when resuming)
+    source = plan if eng.serial else portable_plan(plan)  # the plan never leaves this process when serial
+    token = hashlib.sha256(pickle.dumps(source)).hexdigest()[:16] if isinstance(source, _Recipe) else ""
+    job = _Job(source, params, dists, seed, sim_options, token)
     cols, stats = _engine.execute(run_chunk, job, n, engine=eng, seconds_per_run=seconds_per_run,
                                   chunk_size=chunk_size, store=store, progress=progress, desc="montecarlo")
     import pandas as pd
