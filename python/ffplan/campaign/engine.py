@@ -10,7 +10,8 @@ worker that ran it, so the table is bit-identical whatever the number of workers
   else one ValueError before any work.
 
 Chunk size (``chunk_size=None``): enough runs for TARGET_CHUNK_SECONDS of compute (the measured time of one run),
-so the scheduler's per-task cost (a few ms, see BENCHMARKS.md) stays far below 10 %; at most n / (4 x workers), so
+so the scheduler's per-task cost (a few ms, see BENCHMARKS.md) stays far below 10 %, and on a big cluster long
+enough that the workers together start at most MAX_TASKS_PER_SECOND tasks a second; at most n / (4 x workers), so
 every worker gets several chunks and a lost worker costs little. A worker that dies loses nothing: Dask recomputes
 its chunks on the others (each a pure function of its run range).
 
@@ -36,6 +37,7 @@ __all__ = ["Engine", "Store", "plan_chunks", "concat"]
 
 TINY_SECONDS = 2.0
 TARGET_CHUNK_SECONDS = 0.5
+MAX_TASKS_PER_SECOND = 200.0
 CHUNKS_PER_WORKER = 4
 Columns = dict  # column name -> 1-D numpy array, one entry per run
 
@@ -174,7 +176,10 @@ def plan_chunks(missing: list[tuple[int, int]], chunk_size: int) -> list[tuple[i
 
 
 def auto_chunk_size(n: int, seconds_per_run: float, workers: int) -> int:
-    by_time = math.ceil(TARGET_CHUNK_SECONDS / max(seconds_per_run, 1e-9))
+    # long enough that the per-task cost is small, and that all workers together ask the scheduler for at most
+    # MAX_TASKS_PER_SECOND tasks (it handles a few thousand a second)
+    target = max(TARGET_CHUNK_SECONDS, workers / MAX_TASKS_PER_SECOND)
+    by_time = math.ceil(target / max(seconds_per_run, 1e-9))
     by_balance = math.ceil(n / (CHUNKS_PER_WORKER * max(1, workers)))
     return max(1, min(by_time, by_balance))
 
@@ -182,7 +187,10 @@ def auto_chunk_size(n: int, seconds_per_run: float, workers: int) -> int:
 def concat(chunks: list[tuple[int, int, Columns]], n: int) -> Columns:
     """The chunks' columns in run order, runs 0..n-1 (each exactly once)."""
     chunks = sorted(chunks, key=lambda c: c[0])
-    cols = {k: np.concatenate([c[2][k] for c in chunks]) for k in chunks[0][2]}
+    cols = {}
+    for k in chunks[0][2]:  # strings as objects: a fixed-width '<U' column would be as wide as its longest reason
+        parts = [c[2][k].astype(object) if c[2][k].dtype.kind == "U" else c[2][k] for c in chunks]
+        cols[k] = np.concatenate(parts)
     runs = cols["run"]
     if len(runs) != n or not np.array_equal(runs, np.arange(n)):
         raise RuntimeError(f"internal error: the chunks cover {len(runs)} runs, not 0..{n - 1} once each")
