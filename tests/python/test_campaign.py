@@ -300,3 +300,28 @@ def test_what_travels_to_workers_pickles_and_rebuilds_the_same_plan(params, pape
         back = src if isinstance(src, type(pl)) else src.build()
         t = np.linspace(0, T, 33)
         np.testing.assert_array_equal(back.sample(t).tau, pl.sample(t).tau)
+
+
+def test_initial_state_errors_reach_simulate_as_a_start_state(params, paper_plan, monkeypatch):
+    """The plumbing for a simulate that takes theta_start (absolute angles at t = 0, at rest): a stand-in records
+    what it is given and runs the real simulation from the plan's start."""
+    from ffplan.campaign import montecarlo
+
+    seen, real = [], montecarlo.simulate
+
+    def stand_in(params, plan, true_params=None, theta_start=None, **kw):
+        seen.append(theta_start)
+        return real(params, plan, true_params=true_params, **kw)
+
+    stand_in.__doc__ = "simulate(params: SystemParams, plan: object, theta_start: object = None) -> Simulation"
+    monkeypatch.setattr(montecarlo, "simulate", stand_in)
+    r = campaign.monte_carlo(params, paper_plan, 5, {"theta0_in": ("normal", 0.01), "q2_in": ("uniform", 0.02)},
+                             seed=4, **FAST)
+    starts = [s for s in seen if s is not None]
+    assert len(starts) == 5
+    q1_in, q2_in = THETA_IN[1] - THETA_IN[0], THETA_IN[2] - THETA_IN[1]
+    for i, (z, u) in enumerate(draws(4, 5)):
+        th0 = THETA_IN[0] + 0.01 * z[SLOTS.index("theta0_in")]
+        q2 = q2_in + 0.02 * u[SLOTS.index("q2_in")]
+        np.testing.assert_allclose(starts[i], [th0, th0 + q1_in, th0 + q1_in + q2], rtol=0, atol=1e-15)
+        assert r.table.loc[i, "theta0_in"] == th0 and r.table.loc[i, "q2_in"] == pytest.approx(q2, abs=1e-15)

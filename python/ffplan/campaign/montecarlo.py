@@ -134,26 +134,25 @@ def run_chunk(job: _Job, start: int, stop: int) -> dict[str, np.ndarray]:
     res = np.full((n, len(res_names)), np.nan)
     steps = np.zeros(n, dtype=np.int64)
     status, code, reason = [], [], []
-    angle_idx = [i for i, d in enumerate(job.dists) if d.key in ANGLE_KEYS]
+    has_angles = any(d.key in ANGLE_KEYS for d in job.dists)
     for r in range(n):
         x = draw(job.dists, job.seed, start + r)
         fields = true_params(job.params, job.dists, x)
-        start_offset = np.zeros(3)  # errors of (theta0, q1, q2) at t = 0
+        kw = dict(opts)
+        if has_angles:  # the run starts at rest away from the plan's start: errors of theta0, q1, q2
+            err = np.zeros(3)
+            for d, xi in zip(job.dists, x):
+                if d.key in ANGLE_KEYS:
+                    err[ANGLE_KEYS.index(d.key)] = xi
+            th0, q = th_in[0] + err[0], q_in + err[1:]
+            kw["theta_start"] = np.array([th0, th0 + q[0], th0 + q[0] + q[1]])
+            start_values = dict(zip(ANGLE_KEYS, (th0, q[0], q[1])))
         for i, d in enumerate(job.dists):
             if d.key in PARAM_FIELDS:
                 g, k = PARAM_FIELDS[d.key]
                 sampled[r, i] = fields[g][k]
             else:
-                start_offset[ANGLE_KEYS.index(d.key)] = x[i]
-        kw = dict(opts)
-        if angle_idx:
-            th0 = th_in[0] + start_offset[0]
-            q = q_in + start_offset[1:]
-            start_theta = np.array([th0, th0 + q[0], th0 + q[0] + q[1]])
-            kw["theta_start"] = start_theta
-            for i in angle_idx:
-                d = job.dists[i]
-                sampled[r, i] = {"theta0_in": th0, "q1_in": q[0], "q2_in": q[1]}[d.key]
+                sampled[r, i] = start_values[d.key]
         try:
             sim = simulate(job.params, pl, true_params=SystemParams(**fields), **kw)
         except FfplanError as e:  # a non-physical sample (the core's validation) or a solver failure
