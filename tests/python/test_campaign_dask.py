@@ -96,3 +96,15 @@ def test_a_local_cluster_of_its_own(params, paper_plan, serial_table):
                              progress=False)
     assert r.stats["mode"] == "dask" and r.stats["workers"] == 1
     pd.testing.assert_frame_equal(r.table, serial_table, check_exact=True)
+
+
+def test_atlas_on_the_cluster_is_the_serial_atlas(params, client):
+    import numpy as np
+
+    from conftest import THETA_FIN, THETA_IN
+
+    args = (params, THETA_IN, THETA_FIN[1], THETA_FIN[2], ("I0", np.linspace(1.0, 3.0, 5)), ("r1/l1", [0.5, 1.0, 2.0]))
+    a = campaign.atlas(*args, client=client, chunk_size=2, progress=False)
+    b = campaign.atlas(*args, client="serial", progress=False)
+    assert a.stats["mode"] == "dask" and a.stats["chunks_run"] == 8
+    pd.testing.assert_frame_equal(a.table, b.table, check_exact=True)

@@ -4,7 +4,8 @@ A campaign is n independent runs 0..n-1; run i depends only on (the job, i), nev
 worker that ran it, so the table is bit-identical whatever the number of workers or the chunking. Chunks:
 
 - ``client=None``: this process when the estimated total is under TINY_SECONDS (a local cluster takes ~2 s to
-  start), else a ``distributed.LocalCluster`` with one single-threaded worker process per core, closed at the end;
+  start) or the distributed package is not installed, else a ``distributed.LocalCluster`` with one
+  single-threaded worker process per core, closed at the end;
 - ``"serial"`` / ``"local"``: force either; a ``distributed.Client``: its cluster, unchanged (not closed);
 - a scheduler address (``"tcp://host:8786"``): a client connected to it within ``connect_timeout`` seconds,
   else one ValueError before any work.
@@ -22,6 +23,7 @@ campaign is refused.
 """
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
@@ -62,7 +64,6 @@ class Engine:
             raise ValueError(f"connect_timeout must be a number of seconds > 0, got {connect_timeout!r}")
         self.client = None
         self._owned = []  # what we started or connected, closed by close()
-        self._request = client
         self.n_workers = n_workers
         self.mode = None
         if isinstance(client, str):
@@ -85,7 +86,7 @@ class Engine:
                                  f"distributed.Client; got {type(client).__name__}")
             self.mode = "client"
             self.client = client
-        if self.mode in ("address",):  # connect now: an unreachable address is bad input, refused before any work
+        if self.mode == "address":  # connect now: an unreachable address is bad input, refused before any work
             self.client = self._connect(client, connect_timeout)
 
     @staticmethod
@@ -114,8 +115,9 @@ class Engine:
 
     def open(self, estimated_seconds: float) -> None:
         """Decides 'auto' (this process for tiny campaigns) and starts the local cluster if needed."""
-        if self.mode == "auto":
-            self.mode = "serial" if estimated_seconds < TINY_SECONDS else "local"
+        if self.mode == "auto":  # without the distributed package, everything runs here
+            big = estimated_seconds >= TINY_SECONDS and importlib.util.find_spec("distributed") is not None
+            self.mode = "local" if big else "serial"
         if self.mode == "local" and self.client is None:
             distributed = self._distributed()
             import logging
