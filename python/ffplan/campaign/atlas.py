@@ -127,7 +127,7 @@ def run_cells(job: _AtlasJob, start: int, stop: int) -> dict[str, np.ndarray]:
 class AtlasResult:
     """An atlas. ``table``: one row per cell: ix, iy, x, y (the design values), status ('ok', 'empty': nothing
     reachable, 'failed': the core refused the cell's system, with code and reason), lo, hi, width = hi - lo of the
-    reachable theta0_fin (rad; for r0 > 0 the outer ends of the checked components, ``components`` of them),
+    reachable theta0_fin (rad; for r0 > 0 the widest checked component, of ``components``),
     bound_lo, bound_hi (CM mount: the one-segment physical bound, rad)."""
 
     def __init__(self, table, x: DesignAxis, y: DesignAxis, degree: int, stats: dict):
