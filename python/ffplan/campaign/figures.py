@@ -60,11 +60,18 @@ _LABELS = {
 _ANGLE_NAMES = ("theta0_in", "q1_in", "q2_in")
 
 
+_UNITS = {"m": "kg", "I": "kg m^2", "l": "m", "r": "m"}
+
+
+def _design_label(name: str) -> str:
+    """A field with its unit (m0 (kg)); a ratio as it is."""
+    return name if "/" in name else f"{name} ({_UNITS[name[0]]})"
+
+
 def _param_axis(name: str, values: np.ndarray) -> tuple[np.ndarray, str]:
     if name in _ANGLE_NAMES:
         return np.rad2deg(values), f"{name} (deg)"
-    unit = {"m": "kg", "I": "kg m^2", "l": "m", "r": "m"}.get(name[0], "")
-    return values, f"{name} ({unit})" if unit else name
+    return values, _design_label(name)
 
 
 def montecarlo_figures(result, folder: Path) -> list[Path]:
@@ -124,12 +131,12 @@ def atlas_figure(result, folder: Path) -> Path:
         cmap = plt.get_cmap("viridis").with_extremes(bad="lightgrey")
         im = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(z), cmap=cmap, shading="flat")
         fig.colorbar(im, ax=ax, label="deg")
-        ax.set_xlabel(result.x_name)
-        ax.set_ylabel(result.y_name)
+        ax.set_xlabel(_design_label(result.x_name))
+        ax.set_ylabel(_design_label(result.y_name))
         ax.set_title(title, fontsize=9)
     n_empty = int((t["status"] == "empty").sum())
     n_failed = int((t["status"] == "failed").sum())
-    fig.suptitle(f"Reachable final attitudes (exact, Eqs. 27, 31), degree {result.degree}: {len(t)} cells, "
+    fig.suptitle(f"Reachable final attitudes (ffplan.reachable_attitudes), degree {result.degree}: {len(t)} cells, "
                  f"{n_empty} with none reachable, {n_failed} failed (grey)", fontsize=10)
     fig.tight_layout()
     path = folder / "atlas.png"
