@@ -67,6 +67,11 @@ def main():
 
     # 4. LocalCluster with 1 and 2 single-threaded worker processes; automatic chunking
     rates = {}
+    t = time.perf_counter()
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                  silence_logs=50) as cluster, distributed.Client(cluster) as client:
+        client.run(lambda: None)
+        t_start = time.perf_counter() - t
     for workers in (1, 2):
         with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                       dashboard_address=":0", silence_logs=50) as cluster, \
@@ -98,7 +103,7 @@ def main():
     print(f"  {'what':<95} {'time':>20} {'rate':>26} {'vs baseline':>11}")
     for what, tm, rate, ratio in rows:
         print(f"  {what:<95} {tm:>20} {rate:>26} {ratio:>11}")
-    print(f"  speed-up 1 -> 2 workers: {speedup:.2f}x")
+    print(f"  speed-up 1 -> 2 workers: {speedup:.2f}x; a 2-worker LocalCluster starts in {t_start:.1f} s")
     print(f"  scheduler cost per task: {per_task * 1e3:.2f} ms of worker time; an automatic chunk "
           f"({rates[2][1]} runs) computes {chunk_seconds * 1e3:.0f} ms: overhead {100 * overhead:.1f} % (goal < 10 %)")
     per_core = max(rates[1][0], rates[2][0] / 2)  # the better per-core rate measured (the other suffers more load)

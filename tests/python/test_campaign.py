@@ -325,3 +325,12 @@ def test_initial_state_errors_reach_simulate_as_a_start_state(params, paper_plan
         q2 = q2_in + 0.02 * u[SLOTS.index("q2_in")]
         np.testing.assert_allclose(starts[i], [th0, th0 + q1_in, th0 + q1_in + q2], rtol=0, atol=1e-15)
         assert r.table.loc[i, "theta0_in"] == th0 and r.table.loc[i, "q2_in"] == pytest.approx(q2, abs=1e-15)
+
+
+def test_the_default_engine_runs_short_campaigns_here():
+    from ffplan.campaign.engine import Engine
+
+    for workers, seconds in ((1, 1e6), (2, 3.0), (8, 2.2)):  # a cluster would save less than its 2 s start-up
+        with Engine(None, n_workers=workers) as eng:
+            eng.open(seconds)
+            assert eng.serial and eng.mode == "serial"

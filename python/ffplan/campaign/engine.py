@@ -3,9 +3,9 @@
 A campaign is n independent runs 0..n-1; run i depends only on (the job, i), never on the chunk it is in or the
 worker that ran it, so the table is bit-identical whatever the number of workers or the chunking. Chunks:
 
-- ``client=None``: this process when the estimated total is under TINY_SECONDS (a local cluster takes ~2 s to
-  start) or the distributed package is not installed, else a ``distributed.LocalCluster`` with one
-  single-threaded worker process per core, closed at the end;
+- ``client=None``: a ``distributed.LocalCluster`` with one single-threaded worker process per core (closed at the
+  end) when the time it saves (the estimated compute x (1 - 1 / cores)) exceeds its start-up,
+  CLUSTER_START_SECONDS; else (a short campaign, one core, or no distributed package) this process;
 - ``"serial"`` / ``"local"``: force either; a ``distributed.Client``: its cluster, unchanged (not closed);
 - a scheduler address (``"tcp://host:8786"``): a client connected to it within ``connect_timeout`` seconds,
   else one ValueError before any work.
@@ -37,7 +37,7 @@ import numpy as np
 
 __all__ = ["Engine", "Store", "plan_chunks", "concat"]
 
-TINY_SECONDS = 2.0
+CLUSTER_START_SECONDS = 2.0  # a LocalCluster's start-up here (BENCHMARKS.md)
 TARGET_CHUNK_SECONDS = 0.5
 MAX_TASKS_PER_SECOND = 200.0
 CHUNKS_PER_WORKER = 4
@@ -115,8 +115,10 @@ class Engine:
 
     def open(self, estimated_seconds: float) -> None:
         """Decides 'auto' (this process for tiny campaigns) and starts the local cluster if needed."""
-        if self.mode == "auto":  # without the distributed package, everything runs here
-            big = estimated_seconds >= TINY_SECONDS and importlib.util.find_spec("distributed") is not None
+        if self.mode == "auto":  # a cluster when the time it saves beats its start-up (and distributed is there)
+            cores = self.n_workers or _cores()
+            saves = estimated_seconds * (1.0 - 1.0 / cores)
+            big = saves > CLUSTER_START_SECONDS and importlib.util.find_spec("distributed") is not None
             self.mode = "local" if big else "serial"
         if self.mode == "local" and self.client is None:
             distributed = self._distributed()
