@@ -334,3 +334,14 @@ def test_the_default_engine_runs_short_campaigns_here():
         with Engine(None, n_workers=workers) as eng:
             eng.open(seconds)
             assert eng.serial and eng.mode == "serial"
+
+
+def test_csv_when_pyarrow_is_missing(params, paper_plan, tmp_path, monkeypatch):
+    r = campaign.monte_carlo(params, paper_plan, 6, {"I0": ("normal", 0.01)}, **FAST)
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # import pyarrow now fails
+    assert not campaign.figures.has_parquet()
+    path = r.write_table(tmp_path)
+    assert path.name == "montecarlo.csv"
+    np.testing.assert_array_equal(pd.read_csv(path)["I0"].to_numpy(), r.table["I0"].to_numpy())
+    with pytest.raises(ImportError, match="Parquet needs pyarrow"):
+        r.write_table(tmp_path / "t.parquet")
