@@ -13,6 +13,7 @@ pd = pytest.importorskip("pandas")
 from ffplan import campaign  # noqa: E402
 from ffplan.campaign import cli as campaign_cli  # noqa: E402
 from ffplan.campaign import config as campaign_config  # noqa: E402
+from ffplan.campaign import figures as campaign_figures  # noqa: E402
 
 from conftest import THETA_FIN, THETA_IN, T  # noqa: E402
 
@@ -176,7 +177,7 @@ def test_tables_and_figures(params, paper_plan, tmp_path, monkeypatch):
     back = pd.read_csv(csv, keep_default_na=False)
     for c in ("final_attitude_error", "I0", "m2", "peak_tracking_error"):
         np.testing.assert_array_equal(back[c].to_numpy(), r.table[c].to_numpy())
-    if campaign.figures.has_parquet():
+    if campaign_figures.has_parquet():
         pq = r.write_table(tmp_path)
         assert pq.name == "montecarlo.parquet"
         pd.testing.assert_frame_equal(pd.read_parquet(pq), r.table, check_exact=True)
@@ -338,10 +339,10 @@ def test_the_default_engine_runs_short_campaigns_here():
 
 def test_csv_when_pyarrow_is_missing(params, paper_plan, tmp_path, monkeypatch):
     r = campaign.monte_carlo(params, paper_plan, 6, {"I0": ("normal", 0.01)}, **FAST)
-    monkeypatch.setitem(sys.modules, "pyarrow", None)  # import pyarrow now fails
-    assert not campaign.figures.has_parquet()
+    monkeypatch.setattr(campaign_figures, "has_parquet", lambda: False)  # as without pyarrow (pandas keeps it)
     path = r.write_table(tmp_path)
     assert path.name == "montecarlo.csv"
-    np.testing.assert_array_equal(pd.read_csv(path)["I0"].to_numpy(), r.table["I0"].to_numpy())
     with pytest.raises(ImportError, match="Parquet needs pyarrow"):
         r.write_table(tmp_path / "t.parquet")
+    monkeypatch.undo()
+    np.testing.assert_array_equal(pd.read_csv(path)["I0"].to_numpy(), r.table["I0"].to_numpy())
