@@ -11,7 +11,6 @@ import statistics
 import sys
 import time
 
-import numpy as np
 
 import ffplan
 from ffplan.campaign import monte_carlo
