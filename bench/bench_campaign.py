@@ -11,7 +11,6 @@ import statistics
 import sys
 import time
 
-
 import ffplan
 from ffplan.campaign import monte_carlo
 from ffplan.campaign.config import example_text, parse_campaign
