@@ -108,7 +108,7 @@ def main():
     for cores in CLUSTER_CORES:
         hours = 1e7 / (per_core * cores) / 3600
         print(f"  on paper: 10^7 runs at {per_core:.0f} sim/s per core (measured above) on {cores} cores, "
-              f"{100 * overhead:.0f} % overhead: {hours * (1 + overhead):.2f} h")
+              f"{100 * overhead:.0f} % overhead: {hours * (1 + overhead):.2f} h ({60 * hours * (1 + overhead):.0f} min)")
     print(f"  ({1e7 / per_core / 3600:.0f} core-hours in all)")
 
 if __name__ == "__main__":
