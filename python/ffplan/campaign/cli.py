@@ -72,7 +72,7 @@ def register(subparsers) -> None:
         "atlas", help="reachable final attitudes over a grid of two design parameters (Dask)", formatter_class=fmt,
         description=_wrap("For the start and the goal joint angles of a maneuver file (default: the paper's "
                           "example), compute the exact interval of reachable final spacecraft attitudes "
-                          "(Eqs. 27, 31) on every system of a grid of two design parameters, each a field (m0, I0, "
+                          "(Eqs. 27, 31; the general-mount sets for r0 > 0) on every system of a grid of two design parameters, each a field (m0, I0, "
                           "r0, ...) or a ratio set through its numerator (m0/(m1+m2), l1/l2, ...), and write "
                           "atlas.parquet (or .csv) and the heat maps atlas.png (deg) to --out."))
     at.add_argument("--config", metavar="FILE.toml", type=Path, default=None,
