@@ -32,4 +32,6 @@
 #include "ffplan/general_transform.hpp"
 #include "ffplan/general_planner.hpp"
 #include "ffplan/plan_request.hpp"
+#include "ffplan/limits.hpp"
+#include "ffplan/time_optimal.hpp"
 #include "ffplan/version.hpp"
