@@ -159,16 +159,23 @@ def test_other_bad_input(params, paper_plan, tmp_path):
         assert not (tmp_path / "never").exists()
 
 
-def test_initial_state_dispersions(params, paper_plan):
-    """Pending until ffplan.simulate takes a start state (theta_start): refused by name; afterwards they run."""
-    disp = {"theta0_in": ("normal", 1e-3)}
-    if not campaign.montecarlo._simulate_takes("theta_start"):
-        with pytest.raises(ValueError, match=r"dispersion\['theta0_in'\].*theta_start"):
-            campaign.monte_carlo(params, paper_plan, 4, disp, **FAST)
-        return
-    r = campaign.monte_carlo(params, paper_plan, 4, disp, **FAST)
-    # r0 = 0: the attitude moves by -tau_1 / I0 twice integrated, the same from any start: the error carries over
-    np.testing.assert_allclose(r.table["final_theta0_offset"], r.table["theta0_in"] - THETA_IN[0], atol=1e-7)
+def test_initial_state_errors(params, paper_plan):
+    # r0 = 0: I0 theta0_ddot = -tau_1 whatever the arm does, so from rest at any start the attitude moves by the
+    # plan's theta0_fin - theta0_in: the initial attitude error carries over unchanged, joint errors do not touch it
+    disp = {"theta0_in": ("normal", 1e-2), "q1_in": ("uniform", 0.02), "q2_in": ("normal", 0.01)}
+    r = campaign.monte_carlo(params, paper_plan, 6, disp, seed=4, **FAST)
+    t = r.table
+    assert (t["status"] == "ok").all()
+    z, u = zip(*draws(4, 6))
+    np.testing.assert_array_equal(t["theta0_in"], THETA_IN[0] + 1e-2 * np.array(z)[:, SLOTS.index("theta0_in")])
+    np.testing.assert_allclose(t["q1_in"], THETA_IN[1] - THETA_IN[0] + 0.02 * np.array(u)[:, SLOTS.index("q1_in")],
+                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(t["final_theta0_offset"], t["theta0_in"] - THETA_IN[0], rtol=0, atol=1e-7)
+    assert t["final_joint_error"].min() > 1e-4  # the joints do not recover from a start error open loop
+    row = t.iloc[5]
+    th0, q1, q2 = row["theta0_in"], row["q1_in"], row["q2_in"]
+    sim = ffplan.simulate(params, paper_plan, n_out=5, full_model=False, theta_start=[th0, th0 + q1, th0 + q1 + q2])
+    assert row["final_attitude_error"] == sim.final_attitude_error
 
 
 def test_tables_and_figures(params, paper_plan, tmp_path, monkeypatch):
@@ -289,7 +296,7 @@ def test_offset_mount_plans_and_r0_dispersion(params):
     assert row["final_attitude_error"] == sim.final_attitude_error and row["status"] == "ok"
 
 
-def test_what_travels_to_workers_pickles_and_rebuilds_the_same_plan(params, paper_plan):
+def test_what_travels_to_workers_pickles_to_the_same_plan(params, paper_plan):
     import pickle
 
     from ffplan.campaign.montecarlo import portable_plan
@@ -297,35 +304,10 @@ def test_what_travels_to_workers_pickles_and_rebuilds_the_same_plan(params, pape
     po = ffplan.SystemParams(params.m, params.I, params.l, [0.5, 0.5, 0.5])
     for pl in (paper_plan, ffplan.plan(params, THETA_IN, THETA_FIN, T, b4=None, degree=5),
                ffplan.plan(po, THETA_IN, THETA_FIN, T)):
-        src = pickle.loads(pickle.dumps(portable_plan(pl)))
-        back = src if isinstance(src, type(pl)) else src.build()
+        back = pickle.loads(pickle.dumps(portable_plan(pl)))
+        assert type(back) is type(pl)
         t = np.linspace(0, T, 33)
         np.testing.assert_array_equal(back.sample(t).tau, pl.sample(t).tau)
-
-
-def test_initial_state_errors_reach_simulate_as_a_start_state(params, paper_plan, monkeypatch):
-    """The plumbing for a simulate that takes theta_start (absolute angles at t = 0, at rest): a stand-in records
-    what it is given and runs the real simulation from the plan's start."""
-    from ffplan.campaign import montecarlo
-
-    seen, real = [], montecarlo.simulate
-
-    def stand_in(params, plan, true_params=None, theta_start=None, **kw):
-        seen.append(theta_start)
-        return real(params, plan, true_params=true_params, **kw)
-
-    stand_in.__doc__ = "simulate(params: SystemParams, plan: object, theta_start: object = None) -> Simulation"
-    monkeypatch.setattr(montecarlo, "simulate", stand_in)
-    r = campaign.monte_carlo(params, paper_plan, 5, {"theta0_in": ("normal", 0.01), "q2_in": ("uniform", 0.02)},
-                             seed=4, **FAST)
-    starts = [s for s in seen if s is not None]
-    assert len(starts) == 5
-    q1_in, q2_in = THETA_IN[1] - THETA_IN[0], THETA_IN[2] - THETA_IN[1]
-    for i, (z, u) in enumerate(draws(4, 5)):
-        th0 = THETA_IN[0] + 0.01 * z[SLOTS.index("theta0_in")]
-        q2 = q2_in + 0.02 * u[SLOTS.index("q2_in")]
-        np.testing.assert_allclose(starts[i], [th0, th0 + q1_in, th0 + q1_in + q2], rtol=0, atol=1e-15)
-        assert r.table.loc[i, "theta0_in"] == th0 and r.table.loc[i, "q2_in"] == pytest.approx(q2, abs=1e-15)
 
 
 def test_the_default_engine_runs_short_campaigns_here():

@@ -87,7 +87,7 @@ def _dispersion_table(t, pre: str) -> dict:
 
 def parse_campaign(data: dict, source: str = "<campaign>") -> CampaignConfig:
     """Checks a parsed campaign file (dict). ConfigError naming the field; the dispersion is checked against the
-    maneuver's parameters (non-physical ranges, unknown distributions, pending names) here, before any work."""
+    maneuver's parameters (non-physical ranges, unknown distributions) here, before any work."""
     pre = f"{source}: "
     data = dict(data)
     camp = data.pop("campaign", None)
@@ -105,10 +105,8 @@ def parse_campaign(data: dict, source: str = "<campaign>") -> CampaignConfig:
                           "I0 = [\"normal\", 0.01])")
     c = _campaign_table(camp, pre)
     d = _dispersion_table(disp, pre)
-    from .montecarlo import pending_keys
-
     try:
-        parse_dispersion(d, maneuver.params, pending_keys())
+        parse_dispersion(d, maneuver.params)
     except ValueError as e:
         raise ConfigError(f"{pre}{e}") from None
     return CampaignConfig(maneuver, c["runs"], c["seed"], c["n_out"], c["full_model"], d)

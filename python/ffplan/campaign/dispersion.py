@@ -112,12 +112,8 @@ def _check_physical(d: Distribution, params: SystemParams) -> None:
                              f"{_UNITS[group]}): {e}") from None
 
 
-def parse_dispersion(dispersion: Mapping, params: SystemParams, pending: Mapping[str, str] | None = None
-                     ) -> tuple[Distribution, ...]:
-    """Checks a dispersion mapping; returns its Distributions in slot order. One ValueError naming the key.
-
-    pending: names this build cannot simulate yet, with the reason (refused with a ValueError).
-    """
+def parse_dispersion(dispersion: Mapping, params: SystemParams) -> tuple[Distribution, ...]:
+    """Checks a dispersion mapping; returns its Distributions in slot order. One ValueError naming the key."""
     if not isinstance(dispersion, Mapping):
         raise ValueError(f"dispersion must be a mapping of names to distributions, got {type(dispersion).__name__}")
     out = []
@@ -125,8 +121,6 @@ def parse_dispersion(dispersion: Mapping, params: SystemParams, pending: Mapping
         if key not in KEYS:
             raise ValueError(f"dispersion: unknown name {key!r} (expected one of {', '.join(KEYS)})")
         d = _one(key, spec)
-        if pending and key in pending:
-            raise ValueError(f"dispersion[{key!r}]: {pending[key]}")
         if key in PARAM_FIELDS:
             _check_physical(d, params)
         out.append(d)

@@ -5,7 +5,6 @@ with full_model=True) of the plan's torques on the sampled system. See ``monte_c
 """
 from __future__ import annotations
 
-import hashlib
 import math
 import pickle
 import time
@@ -16,7 +15,7 @@ from typing import Mapping
 import numpy as np
 
 from .. import _core
-from .._core import FfplanError, GeneralPlan, Plan, SystemParams, simulate
+from .._core import FfplanError, SystemParams, simulate
 from ..analysis import PARAM_FIELDS, _joint_angles
 from . import engine as _engine
 from .dispersion import ANGLE_KEYS, Distribution, check_seed, draw, parse_dispersion, true_params
@@ -30,47 +29,7 @@ OFFSET_COLUMNS = ("final_theta0_offset", "final_q1_offset", "final_q2_offset")
 _FULL_COLUMNS = ("final_attitude_error_full", "peak_tracking_error_full")
 
 
-def _simulate_takes(name: str) -> bool:
-    return f"{name}:" in (simulate.__doc__ or "").split("\n", 1)[0]
-
-
-def pending_keys() -> dict[str, str]:
-    """Dispersion names this build cannot simulate yet, with the reason."""
-    if _simulate_takes("theta_start"):
-        return {}
-    why = ("initial attitude and joint errors need a start state different from plan.theta_in, and "
-           "ffplan.simulate in this build starts at rest at plan.theta_in (pending a theta_start argument)")
-    return {k: why for k in ANGLE_KEYS}
-
-
-# --- what travels to the workers: small and explicit -------------------------------------------------------
-@dataclass(frozen=True)
-class _Recipe:
-    """How to re-make a plan on a worker when the plan object cannot be pickled: ffplan.plan's arguments."""
-
-    params: SystemParams
-    theta_in: tuple
-    theta_fin: tuple
-    T: float
-    kwargs: tuple
-
-    def build(self):
-        return _core.plan(self.params, np.array(self.theta_in), np.array(self.theta_fin), self.T, **dict(self.kwargs))
-
-
-def _recipe(pl) -> _Recipe:
-    if isinstance(pl, Plan):
-        kw = (("degree", int(pl.degree)), ("shape", tuple(map(float, pl.shape))))
-    elif isinstance(pl, GeneralPlan) and pl.method == "numeric":
-        kw = (("method", "numeric"),)
-    elif isinstance(pl, GeneralPlan):
-        kw = (("method", "analytic"), ("degree", int(pl.degree)), ("shape", tuple(map(float, pl.shape))))
-    else:
-        raise ValueError(f"plan: a {type(pl).__name__} cannot be sent to worker processes in this build (it cannot "
-                         "be pickled); use client='serial'")
-    return _Recipe(pl.params, tuple(map(float, pl.theta_in)), tuple(map(float, pl.theta_fin)), float(pl.T), kw)
-
-
+# --- what travels to the workers: small and explicit ------------------------------------------------------
 def _same_plan(a, b) -> bool:
     t = np.linspace(0.0, float(a.T), 17)
     sa, sb = a.sample(t), b.sample(t)
@@ -78,50 +37,29 @@ def _same_plan(a, b) -> bool:
 
 
 def portable_plan(pl):
-    """The plan itself when it pickles (exactly), else a _Recipe that re-makes it bit for bit (checked here)."""
+    """The plan, checked to survive pickling bit for bit (it travels to the workers); ValueError otherwise."""
     try:
-        copy = pickle.loads(pickle.dumps(pl))
-        if _same_plan(pl, copy):
-            return pl
-    except (TypeError, pickle.PicklingError, AttributeError):
-        pass
-    r = _recipe(pl)
-    try:
-        rebuilt = r.build()
-    except FfplanError as e:
-        rebuilt, why = None, str(e)
-    if rebuilt is None or not _same_plan(pl, rebuilt):
-        raise ValueError(f"plan: cannot be sent to worker processes (it does not pickle in this build and "
-                         f"re-planning it differs{': ' + why if rebuilt is None else ''}); use client='serial'")
-    return r
-
-
-_PLAN_CACHE: dict[str, object] = {}
+        ok = _same_plan(pl, pickle.loads(pickle.dumps(pl)))
+    except (TypeError, pickle.PicklingError, AttributeError) as e:
+        raise ValueError(f"plan: a {type(pl).__name__} cannot be sent to worker processes ({e}); use "
+                         "client='serial'") from None
+    if not ok:
+        raise ValueError(f"plan: a pickled {type(pl).__name__} differs from the original; use client='serial'")
+    return pl
 
 
 @dataclass(frozen=True)
 class _Job:
-    plan_source: object  # the plan, or a _Recipe
+    plan: object  # Plan, GeneralPlan or anything simulate takes
     params: SystemParams
     dists: tuple[Distribution, ...]
     seed: int
     sim_options: tuple  # (name, value) pairs for simulate
-    token: str
-
-    def plan(self):
-        if not isinstance(self.plan_source, _Recipe):
-            return self.plan_source
-        pl = _PLAN_CACHE.get(self.token)
-        if pl is None:
-            if len(_PLAN_CACHE) > 8:
-                _PLAN_CACHE.clear()
-            pl = _PLAN_CACHE[self.token] = self.plan_source.build()
-        return pl
 
 
 def run_chunk(job: _Job, start: int, stop: int) -> dict[str, np.ndarray]:
     """Runs start..stop-1 of a campaign (on a worker or here): the table's columns for those runs."""
-    pl = job.plan()
+    pl = job.plan
     opts = dict(job.sim_options)
     full = bool(opts.get("full_model"))
     th_in = np.asarray(pl.theta_in, dtype=float)
@@ -336,7 +274,7 @@ def monte_carlo(params: SystemParams, plan, n: int, dispersion: Mapping, seed: i
         if v is not None:
             raise ValueError(f"{name}: torque noise and quantisation need ffplan.simulate to perturb the commanded "
                              "torques, which this build cannot do yet (pending a torque-perturbation argument)")
-    dists = parse_dispersion(dispersion, params, pending_keys())
+    dists = parse_dispersion(dispersion, params)
     sim_options = (("rtol", float(rtol)), ("atol", float(atol)), ("n_out", n_out), ("full_model", bool(full_model)),
                    ("max_steps", max_steps))
     with _engine.Engine(client, n_workers, connect_timeout) as eng:  # connects to an address now (ValueError)
@@ -363,9 +301,7 @@ def _run(params, plan, n, dists, seed, sim_options, eng, out, chunk_size, progre
     if out is not None:
         store = _engine.Store(out, "montecarlo", _fingerprint(plan, params, dists, seed, sim_options))
     eng.open(n * seconds_per_run)  # where the runs go (from an upper bound of the work when resuming)
-    source = plan if eng.serial else portable_plan(plan)  # the plan never leaves this process when serial
-    token = hashlib.sha256(pickle.dumps(source)).hexdigest()[:16] if isinstance(source, _Recipe) else ""
-    job = _Job(source, params, dists, seed, sim_options, token)
+    job = _Job(plan if eng.serial else portable_plan(plan), params, dists, seed, sim_options)
     cols, stats = _engine.execute(run_chunk, job, n, engine=eng, seconds_per_run=seconds_per_run,
                                   chunk_size=chunk_size, store=store, progress=progress, desc="montecarlo")
     import pandas as pd
