@@ -65,6 +65,7 @@ def test_a_row_is_the_simulation_of_its_sampled_system(params, paper_plan):
     assert row["final_attitude_error"] == sim.final_attitude_error
     assert row["peak_tracking_error"] == sim.max_tracking_error
     assert row["final_q2_offset"] == (th[2] - th[1]) - (THETA_FIN[2] - THETA_FIN[1])
+    assert row["final_joint_error"] == max(abs(row["final_q1_offset"]), abs(row["final_q2_offset"]))
 
 
 def test_non_physical_samples_are_failed_rows_not_dropped(params, paper_plan):

@@ -15,8 +15,8 @@ from typing import Mapping
 import numpy as np
 
 from .. import _core
-from .._core import FfplanError, SystemParams, simulate
-from ..analysis import PARAM_FIELDS, _joint_angles
+from .._core import FfplanError, SystemParams, relative_angles, simulate
+from ..analysis import PARAM_FIELDS
 from . import engine as _engine
 from .dispersion import ANGLE_KEYS, Distribution, check_seed, draw, parse_dispersion, true_params
 
@@ -64,7 +64,7 @@ def run_chunk(job: _Job, start: int, stop: int) -> dict[str, np.ndarray]:
     full = bool(opts.get("full_model"))
     th_in = np.asarray(pl.theta_in, dtype=float)
     th_fin = np.asarray(pl.theta_fin, dtype=float)
-    q_in, q_fin = _joint_angles(th_in), _joint_angles(th_fin)
+    q_in, q_fin = relative_angles(th_in), relative_angles(th_fin)
     n = stop - start
     sampled = np.full((n, len(job.dists)), np.nan)
     res_names = ("final_attitude_error",) + OFFSET_COLUMNS + ("final_joint_error", "peak_tracking_error") + \
@@ -99,8 +99,8 @@ def run_chunk(job: _Job, start: int, stop: int) -> dict[str, np.ndarray]:
             reason.append(str(e))
             continue
         th_T = np.asarray(sim.theta[-1])
-        dq = _joint_angles(th_T) - q_fin
-        vals = [sim.final_attitude_error, th_T[0] - th_fin[0], dq[0], dq[1], np.max(np.abs(dq)),
+        dq = relative_angles(th_T) - q_fin
+        vals = [sim.final_attitude_error, th_T[0] - th_fin[0], dq[0], dq[1], sim.final_joint_error,
                 sim.max_tracking_error]
         if full:
             vals += [sim.final_attitude_error_full, sim.max_tracking_error_full]
@@ -295,8 +295,7 @@ def _run(params, plan, n, dists, seed, sim_options, eng, out, chunk_size, progre
         times.append(time.perf_counter() - tp)
     seconds_per_run = min(times)
     nominal = {"final_attitude_error": nom.final_attitude_error, "peak_tracking_error": nom.max_tracking_error,
-               "final_joint_error": float(np.max(np.abs(_joint_angles(np.asarray(nom.theta[-1])) -
-                                                        _joint_angles(np.asarray(plan.theta_fin)))))}
+               "final_joint_error": nom.final_joint_error}
     store = None
     if out is not None:
         store = _engine.Store(out, "montecarlo", _fingerprint(plan, params, dists, seed, sim_options))
