@@ -34,7 +34,7 @@ def main():
     pl = ffplan.plan(p, m.theta_in, m.theta_fin, m.T, b4=m.b4)
     dists = parse_dispersion(cfg.dispersion, p)
     opts = (("rtol", 1e-10), ("atol", 1e-12), ("n_out", 101), ("full_model", False), ("max_steps", 500000))
-    job = _Job(portable_plan(pl), p, dists, 0, opts, "bench")
+    job = _Job(portable_plan(pl), p, dists, 0, opts)
 
     # 1. baseline: plain simulate calls on pre-built systems (what a hand-written loop does), and 2. the campaign's
     # chunk function on the same runs (sampling, building, simulating, tabulating): alternating batches, medians
