@@ -182,6 +182,7 @@ def atlas(params: SystemParams, theta_in, theta1_fin: float, theta2_fin: float, 
     any work; a cell whose combination the core refuses is a 'failed' row. Returns an AtlasResult.
     """
     t0 = time.perf_counter()
+    pd = _engine.require_pandas()
     if not isinstance(params, SystemParams):
         raise ValueError(f"params must be a SystemParams, got {type(params).__name__}")
     try:
@@ -228,8 +229,6 @@ def atlas(params: SystemParams, theta_in, theta1_fin: float, theta2_fin: float, 
                 "b4_bounds": list(bounds) if bounds else None, "degree": int(degree)})
         cols, stats = _engine.execute(run_cells, job, n, engine=eng, seconds_per_run=seconds, chunk_size=chunk_size,
                                       store=store, progress=progress, desc="atlas")
-    import pandas as pd
-
     stats["seconds"] = time.perf_counter() - t0
     result = AtlasResult(pd.DataFrame(cols), ax, ay, int(degree), stats)
     if out is not None:

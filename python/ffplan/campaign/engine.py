@@ -46,6 +46,15 @@ Columns = dict  # column name -> 1-D numpy array, one entry per run
 _CHUNK_FILE = re.compile(r"^runs-(\d{9})-(\d{9})\.npz$")
 
 
+def require_pandas():
+    """pandas, or an ImportError that says how to get it (before any work)."""
+    try:
+        import pandas
+    except ImportError:
+        raise ImportError("ffplan.campaign needs pandas for its tables: pip install 'ffplan[campaign]'") from None
+    return pandas
+
+
 def _cores() -> int:
     try:
         return max(1, len(os.sched_getaffinity(0)))

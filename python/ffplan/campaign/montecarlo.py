@@ -257,6 +257,7 @@ def monte_carlo(params: SystemParams, plan, n: int, dispersion: Mapping, seed: i
     Bad input raises one ValueError before any work. Returns a MonteCarloResult (.table, .summary, ...).
     """
     t0 = time.perf_counter()
+    _engine.require_pandas()
     if not isinstance(params, SystemParams):
         raise ValueError(f"params must be a SystemParams, got {type(params).__name__}")
     if not all(hasattr(plan, a) for a in ("params", "theta_in", "theta_fin", "T", "sample")):
@@ -303,11 +304,9 @@ def _run(params, plan, n, dists, seed, sim_options, eng, out, chunk_size, progre
     job = _Job(plan if eng.serial else portable_plan(plan), params, dists, seed, sim_options)
     cols, stats = _engine.execute(run_chunk, job, n, engine=eng, seconds_per_run=seconds_per_run,
                                   chunk_size=chunk_size, store=store, progress=progress, desc="montecarlo")
-    import pandas as pd
-
     stats["seconds"] = time.perf_counter() - t0
     stats["seconds_per_run_nominal"] = seconds_per_run
-    result = MonteCarloResult(pd.DataFrame(cols), nominal, dists, seed, stats)
+    result = MonteCarloResult(_engine.require_pandas().DataFrame(cols), nominal, dists, seed, stats)
     if out is not None:
         result.write_table(out)
     return result
