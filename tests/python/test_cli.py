@@ -10,6 +10,7 @@ import pytest
 from conftest import DEG, run_cli
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+TRAJECTORY_FILES = {"trajectory.csv", "trajectory.json", "joint_trajectory.yaml", "attitude.aem"}
 FIGS = ["fig2_motion.png", "fig3_angles.png", "fig4_rates.png", "fig5_tau2_forearm.png", "fig6_tau1_upper_arm.png"]
 
 GOOD_TOML = """\
@@ -78,7 +79,7 @@ def test_example_writes_figures_gif_csv_json(example_run):
     with open(out / "trajectory.csv") as f:
         rows = list(csv.reader(f))
     header, body = rows[0], np.array(rows[1:], dtype=float)
-    assert header[:4] == ["t", "theta0", "theta1", "theta2"] and "tau1" in header and "tau2" in header
+    assert header[:4] == ["t_s", "theta0_rad", "theta1_rad", "theta2_rad"] and "tau1_Nm" in header and "tau2_Nm" in header
     assert body.shape == (501, len(header))
     np.testing.assert_allclose(body[0, 1:4], np.array([10, 40, 45]) * DEG, atol=1e-11)
     np.testing.assert_allclose(body[-1, 1:4], np.array([-45, 60, 70]) * DEG, atol=1e-10)
@@ -100,7 +101,7 @@ def test_plan_config_json_matches_the_example(tmp_path, example_run):
     assert s["verify"]["max_error_rad"] < 1e-7
     assert s["input"]["theta_fin_deg"] == pytest.approx([-45, 60, 70])
     files = [Path(f) for f in s["files"]]
-    assert {f.name for f in files} == set(FIGS) | {"trajectory.csv", "trajectory.json"}
+    assert {f.name for f in files} == set(FIGS) | set(TRAJECTORY_FILES)
     assert all((tmp_path / f).stat().st_size > 0 for f in files)
     ex = json.loads((example_run[0] / "ffplan-out" / "trajectory.json").read_text())
     assert s["plan"]["b"] == pytest.approx(ex["plan"]["b"], rel=1e-14)
@@ -157,6 +158,10 @@ BAD_CONFIGS = [
     ("unknown section", GOOD_TOML + "[extra]\nx = 1\n", "unknown section [extra]"),
     ("section not a table", "timing = 3\n" + edit("[timing]\nT_s = 10.0\n", ""), "[timing] must be a table"),
     ("invalid toml", edit("T_s = 10.0", "T_s = = 10"), "invalid TOML"),
+    ("negative min_margin", GOOD_TOML + "[planner]\nmin_margin = -0.1\n", "[planner] min_margin must be in [0, 1)"),
+    ("min_margin of 1", GOOD_TOML + "[planner]\nmin_margin = 1.0\n", "[planner] min_margin must be in [0, 1)"),
+    ("nan min_margin", GOOD_TOML + "[planner]\nmin_margin = nan\n", "[planner] min_margin must be finite"),
+    ("string min_margin", GOOD_TOML + '[planner]\nmin_margin = "big"\n', "[planner] min_margin must be a number"),
 ]
 
 
@@ -194,7 +199,7 @@ def test_unplannable_goal_exits_3(tmp_path):
     assert_clean_failure(res, 3, "cannot plan this goal (HOutOfRange)", "h ranges over")
     cfg.write_text(edit("theta_deg = [-45.0, 60.0, 70.0]", "theta_deg = [-45.0, 40.0, 70.0]"))
     res = run_cli(["plan", "--config", "far.toml"], cwd=tmp_path)
-    assert_clean_failure(res, 3, "JointDoesNotMove")
+    assert_clean_failure(res, 2, "JointDoesNotMove")  # an input error (the core's category): exit 2, not 3
     # r0 > 0: the analytic general planner and the numeric fallback both refuse this goal
     cfg.write_text(edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]").replace("[-45.0, 60.0, 70.0]", "[-100.0, 60.0, 70.0]"))
     res = run_cli(["plan", "--config", "far.toml", "--no-gif"], cwd=tmp_path)
@@ -320,11 +325,11 @@ def test_reach_bad_usage(tmp_path, args, code, needle):
     assert not (tmp_path / "ffplan-out").exists()
 
 
-def test_reach_unplannable_joints_exit_3(tmp_path):
+def test_reach_unmoving_joint_exits_2_and_unplannable_goal_3(tmp_path):
     cfg = tmp_path / "still.toml"
     cfg.write_text(edit("theta_deg = [-45.0, 60.0, 70.0]", "theta_deg = [-45.0, 40.0, 70.0]"))
     res = run_cli(["reach", "--config", "still.toml"], cwd=tmp_path)
-    assert_clean_failure(res, 3, "still.toml", "JointDoesNotMove")
+    assert_clean_failure(res, 2, "still.toml", "JointDoesNotMove")  # an input error (the core's category)
     # r0 > 0 with the analytic planner forced: v(w) leaves the annulus for this goal
     cfg.write_text(edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]").replace("[-45.0, 60.0, 70.0]", "[-45.0, 40.0, 70.0]")
                    + '[planner]\nmethod = "analytic"\n')
@@ -352,23 +357,21 @@ def test_sensitivity_command(tmp_path):
     assert doc["records"][6]["final_attitude_error_deg"] == pytest.approx(55 * 0.1 / 0.9, rel=1e-6)
 
 
-def test_progress_bar():
+def test_progress_bar_only_on_a_terminal(monkeypatch):
     import io
 
-    from ffplan.cli import Progress
+    from ffplan.cli.common import progress
 
-    s = io.StringIO()
-    p = Progress(10, "sweep", delay=0.0, stream=s)
-    for i in range(11):
-        p.update(i)
-    p.close()
-    text = s.getvalue()
-    assert "sweep [" in text and "100%" in text and text.endswith("\n")
-    quiet = io.StringIO()
-    p = Progress(10, "sweep", delay=60.0, stream=quiet)
-    p.update(5)
-    p.close()
-    assert quiet.getvalue() == ""
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    for stream, shown in ((io.StringIO(), False), (Tty(), True)):
+        monkeypatch.setattr("sys.stderr", stream)
+        with progress(10, "sweep") as bar:
+            for _ in range(10):
+                bar.update(1)
+        assert ("sweep" in stream.getvalue()) == shown, stream.getvalue()
 
 
 def test_help_lists_the_new_commands(tmp_path):
@@ -386,3 +389,391 @@ def test_huge_and_endless_config_files_are_refused_quickly(tmp_path):
     assert_clean_failure(res, 2, "larger than 1024 KiB")
     res = run_cli(["plan", "--config", "/dev/zero"], cwd=tmp_path, timeout=30)  # endless: must not hang or eat memory
     assert_clean_failure(res, 2, "larger than 1024 KiB")
+
+
+# ---- issue 17, items 6-10: the families of inputs behind each escape ---------------------------------------------
+
+import math  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from ffplan.cli import build_parser, main  # noqa: E402
+
+
+def run_main(argv, capsys, monkeypatch, tmp_path):
+    """The CLI in this process (fast, for the parser-level families): exit code, stdout, stderr."""
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = main(argv)
+    except SystemExit as e:  # argparse
+        code = e.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@settings(max_examples=300, deadline=None)
+@given(x=st.floats(allow_nan=False, allow_infinity=False), notation=st.sampled_from(["repr", "e", "E", "f"]))
+def test_numeric_options_take_any_finite_float_notation(x, notation):
+    text = {"repr": repr(x), "e": f"{x:.17e}", "E": f"{x:.17E}", "f": f"{x:.17f}"}[notation]
+    args = build_parser().parse_args(["reach", "--b4-min", text, "--b4-max", text])  # "-1e300" is a value
+    assert args.b4_min == float(text) and args.b4_max == float(text)
+    args = build_parser().parse_args(["reach", f"--b4-min={text}"])
+    assert args.b4_min == float(text)
+
+
+NOT_FINITE = ["nan", "-nan", "NaN", "inf", "-inf", "Infinity", "-Infinity", "1e999", "-1e999", "1e309", "-2e308"]
+NOT_NUMBERS = ["0x10", "1e", "--", "one", "1,5", "", "-", "-e5"]
+
+
+@pytest.mark.parametrize("opt", ["--b4-min", "--b4-max", "--theta0-step-deg", "--b4-step"])
+@pytest.mark.parametrize("text", NOT_FINITE + NOT_NUMBERS)
+def test_numeric_options_refuse_non_finite_and_non_numbers(opt, text, capsys, monkeypatch, tmp_path):
+    code, out, err = run_main(["reach", opt, text], capsys, monkeypatch, tmp_path)
+    assert code == 2 and "Traceback" not in err, err
+    assert err.strip().splitlines()[-1].startswith("error: ") and (opt in err or "expected one argument" in err)
+    assert not (tmp_path / "ffplan-out").exists()
+
+
+@pytest.mark.parametrize("lo,hi", [(-1.7e308, 1.7e308), (-1e308, 1e308), (-9e307, 9e307), (-1.7976931348623157e308, 0),
+                                   (0, 1.7976931348623157e308)])
+def test_b4_ranges_whose_width_overflows_are_refused(lo, hi, capsys, monkeypatch, tmp_path):
+    assert not math.isfinite(2 * (hi - lo))
+    for argv in (["reach", f"--b4-min={lo!r}", f"--b4-max={hi!r}"], ["reach", "--b4-min", repr(lo), "--b4-max", repr(hi)]):
+        code, out, err = run_main(argv, capsys, monkeypatch, tmp_path)
+        assert code == 2, err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and "too wide" in lines[0], err
+
+
+def test_huge_negative_b4_bounds_plan_the_map(tmp_path):
+    res = run_cli(["reach", "--b4-min", "-1e300", "--b4-max", "1e300", "--json", "--no-figures"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert doc["input"]["b4_bounds"] == [-1e300, 1e300]
+    assert all(math.isfinite(x) for x in doc["map"]["b4"][:2])
+
+
+def nested(depth, leaf="1.0"):
+    return "[" * depth + leaf + "]" * depth
+
+
+DEEP_FILES = [
+    ("m 500 deep", edit("m = [40.0, 4.0, 3.0]", "m = " + nested(500)), "[params] m"),
+    ("m 5 deep", edit("m = [40.0, 4.0, 3.0]", "m = " + nested(5)), "[params] m"),
+    ("theta 5000 deep", edit("theta_deg = [10.0, 40.0, 45.0]", "theta_deg = " + nested(5000)), "[start] theta_deg"),
+    ("T_s 500 deep", edit("T_s = 10.0", "T_s = " + nested(500)), "[timing] T_s"),
+    ("inline tables 500 deep", edit("b4 = 1.0", "b4 = " + "{a = " * 500 + "1" + "}" * 500), "[shape] b4"),
+    ("mixed 500 deep", edit("l = [0.5, 0.5, 0.5]", "l = " + "[{a = " * 250 + "1" + "}]" * 250), "[params] l"),
+    ("deep in a new section", GOOD_TOML + "[extra]\nx = " + nested(800) + "\n", "[extra] x"),
+]
+
+
+@pytest.mark.parametrize("label,text,needle", DEEP_FILES, ids=[d[0] for d in DEEP_FILES])
+def test_deeply_nested_files_name_the_key(label, text, needle, capsys, monkeypatch, tmp_path):
+    (tmp_path / "deep.toml").write_text(text)
+    for command in (["plan", "--config", "deep.toml"], ["reach", "--config", "deep.toml"],
+                    ["sensitivity", "--config", "deep.toml"]):
+        code, out, err = run_main(command, capsys, monkeypatch, tmp_path)
+        assert code == 2, err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: deep.toml: ") and needle in lines[0], err
+        assert "nested more than" in lines[0]
+
+
+def test_deep_file_as_a_user_runs_it(tmp_path):
+    (tmp_path / "deep.toml").write_text(edit("m = [40.0, 4.0, 3.0]", "m = " + nested(500)))
+    for command in ("plan", "reach", "sensitivity"):
+        res = run_cli([command, "--config", "deep.toml"], cwd=tmp_path)
+        assert_clean_failure(res, 2, "deep.toml", "[params] m", "nested more than")
+
+
+@pytest.mark.parametrize("depth", [1, 2, 3, 4, 5, 6, 40])
+def test_nesting_limit_is_exact_and_brackets_in_strings_or_comments_do_not_count(depth, capsys, monkeypatch, tmp_path):
+    from ffplan.config import MAX_NESTING, ConfigError, check_nesting
+
+    text = "[params]\nm = " + nested(depth) + '  # ]]]] [[[[[[[[[[ \nx = "[[[[[[[[[[" \ny = \'[[[[[[[[\'\n' + \
+        'z = """\n[[[[[[[[[\n"""\n[[goal]]\n'
+    if depth > MAX_NESTING:
+        with pytest.raises(ConfigError, match=r"\[params\] m: arrays nested more than"):
+            check_nesting(text, "f.toml")
+    else:
+        check_nesting(text, "f.toml")
+    if 1 < depth <= MAX_NESTING:  # nested arrays that the scan lets through are refused by the type check
+        (tmp_path / "n.toml").write_text(edit("m = [40.0, 4.0, 3.0]", "m = [" + nested(depth - 1) + ", 4.0, 3.0]"))
+        code, out, err = run_main(["plan", "--config", "n.toml"], capsys, monkeypatch, tmp_path)
+        assert code == 2 and "[params] m[0] must be a number, got an array" in err, err
+
+
+@pytest.mark.parametrize("b4", ["77.0", "1.0", "0", "-1e300"])
+def test_b4_with_the_numeric_method_is_an_error(b4, tmp_path):
+    from ffplan.config import ConfigError, parse_config
+    import tomllib
+
+    text = edit("b4 = 1.0", f"b4 = {b4}") + '[planner]\nmethod = "numeric"\n'
+    with pytest.raises(ConfigError, match=r"\[shape\] b4 = .* does not apply to \[planner\] method = \"numeric\""):
+        parse_config(tomllib.loads(text), "n.toml")
+    for method in ("auto", "analytic"):  # b4 applies to these
+        parse_config(tomllib.loads(text.replace('"numeric"', f'"{method}"')), "n.toml")
+    parse_config(tomllib.loads(edit("[shape]\nb4 = 1.0\n", "") + '[planner]\nmethod = "numeric"\n'), "n.toml")
+
+
+def test_b4_with_the_numeric_method_as_a_user_runs_it(tmp_path):
+    (tmp_path / "n.toml").write_text(edit("b4 = 1.0", "b4 = 77.0") + '[planner]\nmethod = "numeric"\n')
+    res = run_cli(["plan", "--config", "n.toml", "--no-figures"], cwd=tmp_path)
+    assert_clean_failure(res, 2, "n.toml", "[shape] b4 = 77", "numeric")
+
+
+OUTPUT_NAMES = sorted(["trajectory.csv", "trajectory.json", "joint_trajectory.yaml", "attitude.aem"])
+
+
+@pytest.mark.parametrize("name", OUTPUT_NAMES)
+@pytest.mark.parametrize("dangling", [False, True])
+def test_outputs_never_follow_a_symlink(name, dangling, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    target = tmp_path / "precious.txt"
+    if not dangling:
+        target.write_text("keep me")
+    (out / name).symlink_to(target)
+    res = run_cli(["example", "--no-figures", "--out", "out"], cwd=tmp_path)
+    assert_clean_failure(res, 2, f"out/{name}", "symbolic link")
+    assert (out / name).is_symlink()
+    assert (target.read_text() == "keep me") if not dangling else not target.exists()
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporary file left
+
+
+def test_outputs_are_replaced_atomically_and_said_so(tmp_path):
+    res = run_cli(["example", "--no-figures", "--samples", "11"], cwd=tmp_path)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    out = tmp_path / "ffplan-out"
+    inode = {n: (out / n).stat().st_ino for n in OUTPUT_NAMES}
+    res = run_cli(["example", "--no-figures", "--samples", "21"], cwd=tmp_path)
+    assert res.returncode == 0
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("note: replaced 4 existing files in ffplan-out/")
+    assert all(n in lines[0] for n in OUTPUT_NAMES)
+    for n in OUTPUT_NAMES:  # a new file renamed over the old name, not the old one rewritten in place
+        assert (out / n).stat().st_ino != inode[n], n
+        assert oct((out / n).stat().st_mode & 0o777) == oct(0o666 & ~current_umask())
+    assert len((out / "trajectory.csv").read_text().splitlines()) == 22
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def current_umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@pytest.mark.parametrize("command", [["example"], ["plan", "--config", "m.toml"], ["reach"], ["sensitivity"]])
+@pytest.mark.parametrize("out,needle", [("", "empty name"), ("  ", "empty name"), ("afile", "is a file, not a folder"),
+                                        ("alink", "is a file, not a folder"), ("dangling", "dangling symbolic link")])
+def test_bad_out_folders(command, out, needle, capsys, monkeypatch, tmp_path):
+    (tmp_path / "m.toml").write_text(GOOD_TOML)
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "alink").symlink_to(tmp_path / "afile")
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    code, stdout, err = run_main([*command, "--out", out], capsys, monkeypatch, tmp_path)
+    assert code == 2, err
+    assert err.strip().splitlines()[-1].startswith("error: ") and needle in err
+    assert (tmp_path / "afile").read_text() == "x" and not (tmp_path / "nowhere").exists()
+
+
+def _core_category(fn):
+    """The category the core gives a failure (None before the core has categories)."""
+    import ffplan
+
+    try:
+        fn()
+    except ffplan.FfplanError as e:
+        cat = getattr(e, "category", None)
+        return None if cat is None else getattr(cat, "name", str(cat).rsplit(".", 1)[-1])
+    raise AssertionError("no error")
+
+
+BAD_VALUES = [  # (label, edit of the file, needles): values the core refuses; exit 2 whatever the code
+    ("degenerate coupling", ("l = [0.5, 0.5, 0.5]", "l = [0.5, 0.5, 0.0]"), ["alpha3"], ("l", 2, "0")),
+    ("negative mass", ("m = [40.0, 4.0, 3.0]", "m = [40.0, 4.0, -3.0]"), ["m2"], ("m", 2, "-3")),
+    ("huge mass", ("m = [40.0, 4.0, 3.0]", "m = [40.0, 4e13, 3.0]"), ["m1"], ("m", 1, "4e+13")),
+    ("huge angle", ("theta_deg = [10.0, 40.0, 45.0]", "theta_deg = [10.0, 4e6, 45.0]"), ["AngleOutOfRange"], None),
+    ("huge duration", ("T_s = 10.0", "T_s = 1e12"), ["DurationInvalid"], None),
+]
+
+
+@pytest.mark.parametrize("label,change,needles,field", BAD_VALUES, ids=[b[0] for b in BAD_VALUES])
+def test_bad_values_exit_2_naming_field_and_value(label, change, needles, field, tmp_path):
+    (tmp_path / "bad.toml").write_text(edit(*change))
+    res = run_cli(["plan", "--config", "bad.toml", "--no-figures"], cwd=tmp_path)
+    line = assert_clean_failure(res, 2, "bad.toml", *needles)
+    import ffplan
+
+    if field is not None and hasattr(ffplan, "ErrorCategory"):  # the core names the field (e.field = "l2"): the
+        where = f"[params] {field[0]}[{field[1]}] = {field[2]}"     # file's key, index and value
+        assert where in line, (where, line)
+
+
+def test_exit_codes_follow_the_core_category(tmp_path):
+    import ffplan
+
+    p = ffplan.SystemParams.paper_example()
+    cases = [  # (file edit, the same failure through the Python API)
+        (("theta_deg = [-45.0, 60.0, 70.0]", "theta_deg = [-100.0, 60.0, 70.0]"),
+         lambda: ffplan.plan(p, np.radians([10, 40, 45]), np.radians([-100, 60, 70]), 10.0, 1.0)),
+        (("l = [0.5, 0.5, 0.5]", "l = [0.5, 0.5, 0.0]"),
+         lambda: ffplan.plan(ffplan.SystemParams(p.m, p.I, [0.5, 0.5, 0.0], p.r), np.radians([10, 40, 45]),
+                             np.radians([-45, 60, 70]), 10.0, 1.0)),
+    ]
+    for (old, new), fn in cases:
+        cat = _core_category(fn)
+        (tmp_path / "c.toml").write_text(edit(old, new))
+        res = run_cli(["plan", "--config", "c.toml", "--no-figures", "--json"], cwd=tmp_path)
+        doc = json.loads(res.stdout)
+        assert set(doc) == {"error", "code", "category", "exit_code"}
+        assert doc["exit_code"] == res.returncode and res.stderr.strip() == f"error: {doc['error']}"
+        if cat is not None:
+            assert doc["category"] == cat
+        assert res.returncode == {"Input": 2, "Infeasible": 3, "Numerical": 3}[doc["category"]]
+
+
+@pytest.mark.parametrize("argv,code,category", [
+    (["plan", "--config", "nope.toml", "--json"], 2, "Input"),
+    (["reach", "--b4-min", "nan", "--json"], 2, "Usage"),
+    (["reach", "--b4-min", "5", "--b4-max", "1", "--json"], 2, "Usage"),
+    (["example", "--json", "--out", ""], 2, "Usage"),
+])
+def test_json_failures_print_a_json_error_object(argv, code, category, tmp_path):
+    res = run_cli(argv, cwd=tmp_path)
+    assert res.returncode == code and "Traceback" not in res.stderr
+    doc = json.loads(res.stdout)
+    assert doc["exit_code"] == code and doc["category"] == category and doc["error"]
+    assert res.stderr.strip().splitlines()[-1] == f"error: {doc['error']}"
+
+
+# ---- issue 13, item 3: matplotlib and pillow are optional ---------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def no_plot_env(tmp_path_factory):
+    """An environment in which matplotlib and PIL cannot be imported (a sitecustomize shim)."""
+    shim = tmp_path_factory.mktemp("shim")
+    (shim / "sitecustomize.py").write_text("import sys\nsys.modules['matplotlib'] = None\nsys.modules['PIL'] = None\n")
+    env = dict(os.environ, PYTHONPATH=str(shim), MPLBACKEND="Agg")
+    return env
+
+
+def run_without_plotting(args, env, cwd):
+    return subprocess.run([sys.executable, "-m", "ffplan", *args], cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_the_shim_hides_matplotlib(no_plot_env, tmp_path):
+    res = subprocess.run([sys.executable, "-c", "import ffplan, ffplan.cli, ffplan.export\nimport matplotlib"],
+                         env=no_plot_env, capture_output=True, text=True)
+    assert res.returncode != 0 and "matplotlib" in res.stderr  # ffplan itself imports fine, matplotlib does not
+
+
+@pytest.mark.parametrize("command", [["example"], ["plan", "--config", "m.toml"], ["reach"], ["sensitivity"],
+                                     ["example", "--json"]])
+def test_figures_without_matplotlib_say_what_to_install(command, no_plot_env, tmp_path):
+    (tmp_path / "m.toml").write_text(GOOD_TOML)
+    res = run_without_plotting(command, no_plot_env, tmp_path)
+    assert_clean_failure(res, 2, "pip install 'ffplan[plot]'", "--no-figures")
+    assert not (tmp_path / "ffplan-out").exists()
+
+
+@pytest.mark.parametrize("command,files", [
+    (["plan", "--config", "m.toml", "--json"], {"trajectory.csv", "trajectory.json", "joint_trajectory.yaml",
+                                                "attitude.aem"}),
+    (["reach", "--json"], {"reach_map.csv"}),
+    (["sensitivity", "--json"], set()),
+])
+def test_commands_without_figures_work_without_matplotlib(command, files, no_plot_env, tmp_path):
+    (tmp_path / "m.toml").write_text(GOOD_TOML)
+    res = run_without_plotting([*command, "--no-figures"], no_plot_env, tmp_path)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert {Path(f).name for f in doc["files"]} == files
+    assert all((tmp_path / f).stat().st_size > 0 for f in doc["files"])
+
+
+@pytest.mark.parametrize("max_error,theta0_shift,needle", [
+    (1.556, 0.0, "CVODE check of Eq. 4"),     # issue 17 item 2: the check itself reports a large error
+    (float("nan"), 0.0, "CVODE check of Eq. 4"),
+    (2e-9, 0.0541, "CVODE attitude at T misses the goal"),   # issue 17 item 1: a plan that misses its goal
+    (2e-9, -2e-6, "CVODE attitude at T misses the goal"),
+])
+def test_a_failed_plan_check_is_exit_1_not_0(max_error, theta0_shift, needle, capsys, monkeypatch, tmp_path):
+    import ffplan
+    from types import SimpleNamespace
+
+    real = ffplan._core.verify_attitude
+
+    def fake(params, plan, **kw):
+        chk = real(params, plan, **kw)
+        return SimpleNamespace(max_error=max_error, final_error=chk.final_error, steps=chk.steps,
+                               rhs_evals=chk.rhs_evals, theta0_final=chk.theta0_final + theta0_shift)
+
+    monkeypatch.setattr(ffplan._core, "verify_attitude", fake)
+    code, out, err = run_main(["example", "--no-figures", "--samples", "11"], capsys, monkeypatch, tmp_path)
+    assert code == 1, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: paper_example.toml: plan check failed: ") and needle in lines[0]
+    assert (tmp_path / "ffplan-out" / "trajectory.csv").exists()  # kept for inspection
+    monkeypatch.setattr(ffplan._core, "verify_attitude", real)
+    code, out, err = run_main(["example", "--no-figures", "--samples", "11"], capsys, monkeypatch, tmp_path)
+    assert code == 0 and "plan check" not in err
+
+
+def _toml_value():
+    """TOML value texts: numbers, strings, booleans, arrays and inline tables nested up to about 10 deep."""
+    leaf = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr),
+                     st.integers(-10**30, 10**30).map(str), st.sampled_from(["true", "false", '"x"', "'[[['"]),
+                     st.text(alphabet="ab[]{}#", max_size=6).map(lambda t: '"' + t + '"'))
+    return st.recursive(leaf, lambda inner: st.one_of(
+        st.lists(inner, max_size=4).map(lambda xs: "[" + ", ".join(xs) + "]"),
+        st.lists(inner, min_size=1, max_size=3).map(lambda xs: "{" + ", ".join(f"k{i} = {x}" for i, x in enumerate(xs))
+                                                     + "}")), max_leaves=30)
+
+
+KEYS = [("m = [40.0, 4.0, 3.0]", "m"), ("theta_deg = [10.0, 40.0, 45.0]", "theta_deg"), ("T_s = 10.0", "T_s"),
+        ("b4 = 1.0", "b4")]
+
+
+@settings(max_examples=300, deadline=None)
+@given(value=_toml_value(), where=st.sampled_from(KEYS), wrap=st.integers(0, 12))
+def test_any_value_in_a_file_gives_a_maneuver_or_one_config_error(value, where, wrap, tmp_path_factory):
+    from ffplan.config import ConfigError, load_config
+
+    text = edit(where[0], f"{where[1]} = " + "[" * wrap + value + "]" * wrap)
+    path = tmp_path_factory.mktemp("h") / "f.toml"
+    path.write_text(text)
+    try:
+        load_config(path)
+    except ConfigError as e:
+        msg = str(e)
+        assert "\n" not in msg and msg.startswith(f"{path}: ")
+
+
+def test_low_margin_plans_warn_and_min_margin_refuses(tmp_path):
+    import ffplan
+
+    p = ffplan.SystemParams.paper_example()
+    iv = ffplan.b4_interval(p, np.radians([10, 40, 45]), np.radians([-45, 60, 70]))
+    b4 = iv.hi - 0.1  # near the edge of the feasible b4 interval: |h| comes close to 1 on the path
+    margin = ffplan.plan(p, np.radians([10, 40, 45]), np.radians([-45, 60, 70]), 10.0, b4).margin
+    assert margin < 1e-3
+    (tmp_path / "edge.toml").write_text(edit("b4 = 1.0", f"b4 = {b4!r}"))
+    res = run_cli(["plan", "--config", "edge.toml", "--no-figures", "--json"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["plan"]["low_margin"] is True
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("warning: edge.toml: the plan's margin") and f"{margin:.3g}" in lines[0]
+    (tmp_path / "m.toml").write_text(GOOD_TOML + "[planner]\nmin_margin = 0.01\n")  # the example's margin: 0.0038
+    res = run_cli(["plan", "--config", "m.toml", "--no-figures"], cwd=tmp_path)
+    assert_clean_failure(res, 3, "m.toml", "MarginTooSmall")
+    (tmp_path / "m.toml").write_text(GOOD_TOML + "[planner]\nmin_margin = 0.001\n")
+    res = run_cli(["plan", "--config", "m.toml", "--no-figures", "--out", "fresh"], cwd=tmp_path)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
