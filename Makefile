@@ -9,7 +9,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ python3 python3-venv python3-dev \
   clang-14 libclang-rt-14-dev
-PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy tqdm pyyaml
+PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy tqdm pyyaml distributed pandas pyarrow
 # Test-only, optional: the Pinocchio and toppra cross-checks are skipped where they cannot be installed.
 PIP_OPTIONAL := pin toppra
 
@@ -121,6 +121,7 @@ bench: deps venv
 	./$(BENCH_BUILD)/bench/bench_core
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 	$(PY) bench/bench_limits.py
+	$(PY) bench/bench_campaign.py
 
 clean:
 	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out $(DIST_BUILD) dist $(BUILD)-docs
