@@ -21,6 +21,7 @@ import sys
 
 from .. import _core
 from ..config import ConfigError
+from ..campaign import cli as campaign_cli
 from . import config_example, example, plan, reach, sensitivity
 from . import format as fmt
 from .args import EPILOG, JSON_ERRORS, Parser
@@ -28,7 +29,7 @@ from .common import EXIT_INTERRUPTED, EXIT_RUNTIME, EXIT_USAGE, Fail, core_failu
 
 __all__ = ["main", "build_parser"]
 
-COMMANDS = (example, plan, reach, sensitivity, config_example)
+COMMANDS = (example, plan, reach, sensitivity, config_example, campaign_cli)
 
 
 def build_parser() -> argparse.ArgumentParser:
