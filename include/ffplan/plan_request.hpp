@@ -226,7 +226,14 @@ Result<AnyPlan<Scalar>> plan(const Model<Scalar>& model, const PlanRequest<Scala
   const Status sq = detail::check_request(rq);
   if (!sq) return forward_error<AnyPlan<Scalar>>(sq);
   const bool cm = model.mount == Mount::CenterOfMass && rq.method != MethodChoice::Numeric;
-  auto r = cm ? detail::plan_cm(model, rq, rep) : detail::plan_offset(model, rq, rep);
+  Result<AnyPlan<Scalar>> r;
+  if constexpr (kHasDoublePrecision<Scalar>) {
+    r = cm ? detail::plan_cm(model, rq, rep) : detail::plan_offset(model, rq, rep);
+  } else {  // float: the CM planner only (the general-mount planners need double)
+    r = cm ? detail::plan_cm(model, rq, rep)
+           : make_error<AnyPlan<Scalar>>(ErrorCode::MethodInvalid,
+                                         "the offset mount and the numeric planner need Scalar = double");
+  }
   if (!r) return r;
   const auto end = evaluate(r.value, r.value.T);
   if (!end) return forward_error<AnyPlan<Scalar>>(end.status);

@@ -60,6 +60,28 @@ struct Polynomial {
 
 namespace detail {
 
+/// a * b, truncated to the capacity (callers stay within it: degree <= 11).
+template <class Scalar, int Cap>
+Polynomial<Scalar, Cap> poly_mul(const Polynomial<Scalar, Cap>& a, const Polynomial<Scalar, Cap>& b) {
+  Polynomial<Scalar, Cap> c;
+  c.n = a.n + b.n - 1;
+  if (c.n > Cap) c.n = Cap;
+  for (int i = 0; i < c.n; ++i) c.c[i] = Scalar(0);
+  for (int i = 0; i < a.n; ++i)
+    for (int j = 0; j < b.n && i + j < Cap; ++j) c.c[i + j] += a.c[i] * b.c[j];
+  return c;
+}
+
+/// alpha x + y.
+template <class Scalar, int Cap>
+Polynomial<Scalar, Cap> poly_axpy(Scalar alpha, const Polynomial<Scalar, Cap>& x, const Polynomial<Scalar, Cap>& y) {
+  Polynomial<Scalar, Cap> r;
+  r.n = x.n > y.n ? x.n : y.n;
+  for (int i = 0; i < r.n; ++i) r.c[i] = (i < x.n ? alpha * x.c[i] : Scalar(0)) + (i < y.n ? y.c[i] : Scalar(0));
+  return r;
+}
+
+
 // Root of a polynomial that changes sign on [a, b] (pa = p(a), p(b) of the opposite sign):
 // Newton's method safeguarded by bisection, so it never leaves the bracket and always converges.
 template <class Scalar, int Cap>

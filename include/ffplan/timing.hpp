@@ -50,7 +50,7 @@ struct TimingLaw {
 
   /// s(t) with its derivatives; t is clamped to [0, T] (the system rests before and after).
   TimingPoint<Scalar> at(Scalar t) const {
-    const Scalar tc = t < Scalar(0) ? Scalar(0) : (t > T ? T : t);
+    const Scalar tc = (t < Scalar(0)) ? Scalar(0) : ((t > T) ? T : t);
     TimingPoint<Scalar> p;
     if (kind == TimingKind::Linear) {
       p.s = tc / T;
