@@ -54,6 +54,17 @@ ffplan_sanitize(test_noexcept)
 add_test(NAME test_noexcept COMMAND test_noexcept)
 set_tests_properties(test_noexcept PROPERTIES LABELS "cpp" TIMEOUT 60)
 
+# No heap, measured (own main): counting operator new / malloc replacements plus EIGEN_RUNTIME_NO_MALLOC around
+# every core entry point. Not under the sanitizers, which replace malloc themselves.
+if(NOT FFPLAN_SANITIZE)
+  add_executable(test_noalloc cpp/test_noalloc.cpp)
+  target_link_libraries(test_noalloc PRIVATE ffplan::ffplan)
+  target_compile_definitions(test_noalloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(test_noalloc PRIVATE -Wall -Wextra)
+  add_test(NAME test_noalloc COMMAND test_noalloc)
+  set_tests_properties(test_noalloc PROPERTIES LABELS "cpp" TIMEOUT 120)
+endif()
+
 # Install the build tree into a scratch prefix, then configure, build and run an outside project
 # that uses find_package(ffplan CONFIG REQUIRED). Nothing is downloaded.
 add_test(NAME test_install_consumer

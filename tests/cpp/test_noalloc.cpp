@@ -1,0 +1,367 @@
+// No heap, measured: every core entry point runs with zero dynamic allocations.
+//
+// Two independent checks, both active around every call:
+//  1. global operator new / delete (every form) and malloc / calloc / realloc / free / aligned_alloc /
+//     posix_memalign / memalign are replaced by counting versions (glibc: forwarded to __libc_malloc and
+//     friends); the count must not move while a call runs;
+//  2. the translation unit is compiled with -DEIGEN_RUNTIME_NO_MALLOC and Eigen::internal::set_is_malloc_allowed
+//     (false) is in force around the calls, so any Eigen heap allocation asserts (NDEBUG is undefined below so that
+//     eigen_assert is live even in a Release build).
+// Each call must also succeed (or fail with the expected code), so that its deep paths really ran.
+// To cover a new entry point: add one line to the list in cases<Scalar>() (a name and a lambda returning true when
+// the call behaved as expected). Own main, no Catch2 (Catch2 allocates). Not built under the sanitizers (they
+// replace malloc themselves).
+#undef NDEBUG
+#ifndef EIGEN_RUNTIME_NO_MALLOC
+#error "compile with -DEIGEN_RUNTIME_NO_MALLOC"
+#endif
+
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <string>
+#include <vector>
+
+#include <ffplan/ffplan.hpp>
+
+// ---------------------------------------------------------------------------------------------------------------
+// Counting allocator.
+namespace {
+volatile bool g_armed = false;   // count only while a call under test runs
+volatile long g_allocs = 0;      // allocations (new, malloc, calloc, realloc, aligned) while armed
+volatile long g_frees = 0;       // frees while armed
+
+inline void note_alloc() {
+  if (g_armed) g_allocs = g_allocs + 1;
+}
+inline void note_free(void* p) {
+  if (g_armed && p) g_frees = g_frees + 1;
+}
+}  // namespace
+
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void __libc_free(void*);
+void* __libc_memalign(size_t, size_t);
+
+void* malloc(size_t n) {
+  note_alloc();
+  return __libc_malloc(n);
+}
+void* calloc(size_t n, size_t m) {
+  note_alloc();
+  return __libc_calloc(n, m);
+}
+void* realloc(void* p, size_t n) {
+  note_alloc();
+  return __libc_realloc(p, n);
+}
+void free(void* p) {
+  note_free(p);
+  __libc_free(p);
+}
+void* memalign(size_t a, size_t n) {
+  note_alloc();
+  return __libc_memalign(a, n);
+}
+void* aligned_alloc(size_t a, size_t n) {
+  note_alloc();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, size_t a, size_t n) {
+  note_alloc();
+  void* p = __libc_memalign(a, n);
+  if (!p) return 12;  // ENOMEM
+  *out = p;
+  return 0;
+}
+}
+
+namespace {
+void* counted_new(std::size_t n) {
+  note_alloc();
+  void* p = __libc_malloc(n ? n : 1);
+  if (!p) std::abort();  // no exceptions in this test
+  return p;
+}
+void* counted_new_aligned(std::size_t n, std::align_val_t a) {
+  note_alloc();
+  void* p = __libc_memalign(static_cast<std::size_t>(a), n ? n : 1);
+  if (!p) std::abort();
+  return p;
+}
+void counted_delete(void* p) {
+  note_free(p);
+  __libc_free(p);
+}
+}  // namespace
+
+void* operator new(std::size_t n) { return counted_new(n); }
+void* operator new[](std::size_t n) { return counted_new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return counted_new(n); }
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return counted_new(n); }
+void* operator new(std::size_t n, std::align_val_t a) { return counted_new_aligned(n, a); }
+void* operator new[](std::size_t n, std::align_val_t a) { return counted_new_aligned(n, a); }
+void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { return counted_new_aligned(n, a); }
+void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
+  return counted_new_aligned(n, a);
+}
+void operator delete(void* p) noexcept { counted_delete(p); }
+void operator delete[](void* p) noexcept { counted_delete(p); }
+void operator delete(void* p, std::size_t) noexcept { counted_delete(p); }
+void operator delete[](void* p, std::size_t) noexcept { counted_delete(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { counted_delete(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { counted_delete(p); }
+void operator delete(void* p, std::align_val_t) noexcept { counted_delete(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { counted_delete(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { counted_delete(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { counted_delete(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { counted_delete(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { counted_delete(p); }
+
+namespace {
+
+struct Count {
+  long allocs, frees;
+};
+
+// Runs f with counting armed and Eigen's malloc forbidden; returns what was counted.
+template <class F>
+Count measure(F&& f, bool& ok) {
+  const long a0 = g_allocs, f0 = g_frees;
+  Eigen::internal::set_is_malloc_allowed(false);
+  g_armed = true;
+  ok = f();
+  g_armed = false;
+  Eigen::internal::set_is_malloc_allowed(true);
+  return Count{g_allocs - a0, g_frees - f0};
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Fixtures, made before counting starts (their own allocations, if any, are not measured).
+using namespace ffplan;
+
+template <class S>
+struct Fixture {
+  SystemParams<S> cm, offset;   // Table 1 (r0 = 0) and Table 1 with r0 = 0.5 m
+  Vector3<S> th_in, th_fin;     // the paper's example
+  Vector3<S> off_fin;           // a goal of the offset mount inside its reachable set
+  S off_b4 = 0;
+  Plan<S> plan{};
+  GeneralPlan<S> gplan{}, nplan{};
+  GeneralCoefficients<S> gc{};
+  Vector3<S> uvw[kGeneralKnots];
+  Vector3<S> track_out[kGeneralKnots];
+  bool ready = false;
+};
+
+template <class S>
+Fixture<S>& fx() {
+  static Fixture<S> f;
+  return f;
+}
+
+template <class S>
+bool make_fixture() {
+  Fixture<S>& f = fx<S>();
+  const S deg = pi<S>() / S(180);
+  f.cm = SystemParams<S>::paper_example();
+  f.offset = f.cm;
+  f.offset.r(0) = S(0.5);
+  f.th_in = Vector3<S>(S(10) * deg, S(40) * deg, S(45) * deg);
+  f.th_fin = Vector3<S>(S(-45) * deg, S(60) * deg, S(70) * deg);
+  const auto p = plan(f.cm, f.th_in, f.th_fin, S(10), S(1));
+  if (!p) return false;
+  f.plan = p.value;
+  // Offset mount: the middle of the widest reachable interval and its b4, found in double (inputs only; nothing is
+  // compared). The general-mount planners do not converge in float (their tolerances are double-sized), so for
+  // float the same goal is used and only the absence of allocations is required.
+  const SystemParams<double> offd = [] {
+    SystemParams<double> q = SystemParams<double>::paper_example();
+    q.r(0) = 0.5;
+    return q;
+  }();
+  const Vector3<double> th_in_d = f.th_in.template cast<double>(), th_fin_d = f.th_fin.template cast<double>();
+  const auto R = reachable_attitudes_general(offd, th_in_d, th_fin_d(1), th_fin_d(2));
+  if (!R || R.value.n < 1) return false;
+  int best = 0;
+  for (int i = 1; i < R.value.n; ++i)
+    if (R.value.ok[i].hi - R.value.ok[i].lo > R.value.ok[best].hi - R.value.ok[best].lo) best = i;
+  f.off_fin = Vector3<S>(S((R.value.ok[best].lo + R.value.ok[best].hi) / 2), f.th_fin(1), f.th_fin(2));
+  f.off_b4 = S(R.value.ok[best].b4_mid);
+  const bool is_double = sizeof(S) == sizeof(double);
+  const auto g = plan_general(f.offset, f.th_in, f.off_fin, S(10), f.off_b4);
+  if (!g && is_double) return false;
+  f.gplan = g.value;
+  NumericOptions<S> nopt;
+  if (!is_double) nopt.tolerance = S(1e-5);
+  const auto n = plan_numeric(f.offset, f.th_in, f.off_fin, S(10), nopt);
+  if (!n) return false;
+  f.nplan = n.value;
+  f.gc = general_coefficients(f.offset).value;
+  const auto& knots = is_double ? f.gplan.knots : f.nplan.knots;
+  S w_prev = general_forward(f.gc, knots[0])(2);
+  for (int i = 0; i < kGeneralKnots; ++i) {
+    f.uvw[i] = general_forward(f.gc, knots[i], w_prev);
+    w_prev = f.uvw[i](2);
+  }
+  f.ready = true;
+  return true;
+}
+
+struct Case {
+  std::string name;
+  bool (*fn)();
+  // In float the call is known to fail (general mount: GeneralInverseOptions::tolerance 1e-13, kSheetTolerance 1e-8;
+  // degree-n LP: solve_sip's 1e-12 violation test): its result is not required, zero allocations still are.
+  bool float_may_fail = false;
+};
+
+// Every core entry point, with inputs that reach its deep paths. One line per call: add new ones here.
+template <class S>
+std::vector<Case> cases(const char* prefix) {
+  using F = Fixture<S>;
+  static const F& f = fx<S>();
+  std::vector<Case> v = {
+      // --- parameters, dynamics (Eqs. 1-6, A1-A2) ---
+      {"validate", [] { return f.cm.validate().ok(); }},
+      {"inertia_constants + d_terms", [] { return std::isfinite(d_terms(inertia_constants(f.cm), Vector2<S>(S(0.3), S(0.2))).D); }},
+      {"d_terms_absolute", [] { return std::isfinite(d_terms_absolute(f.cm, f.th_in).D); }},
+      {"reduced_inertia", [] { return reduced_inertia(f.cm, Vector2<S>(S(0.3), S(0.2))).allFinite(); }},
+      {"coriolis", [] { return coriolis(f.cm, Vector2<S>(S(0.3), S(0.2)), Vector2<S>(S(0.1), S(-0.2))).allFinite(); }},
+      {"joint_torques", [] {
+         return joint_torques(f.cm, Vector2<S>(S(0.3), S(0.2)), Vector2<S>(S(0.1), S(-0.2)), Vector2<S>(S(1), S(2)))
+             .allFinite();
+       }},
+      {"pfaffian + angular_momentum + spacecraft_rate", [] {
+         return pfaffian(f.cm, f.th_in).allFinite() &&
+                std::isfinite(angular_momentum(f.cm, f.th_in, Vector3<S>(S(0.1), S(0.2), S(0.3)))) &&
+                std::isfinite(spacecraft_rate(f.cm, Vector2<S>(S(0.3), S(0.2)), Vector2<S>(S(0.1), S(-0.2))));
+       }},
+      // --- CM-mount transform (Eqs. 21-27) ---
+      {"transform_forward + transform_inverse", [] {
+         const auto a = transform_forward(f.cm, f.th_in);
+         return a.ok() && transform_inverse(f.cm, a.value(0), a.value(1), a.value(2), branch_of(f.th_in)).ok();
+       }},
+      // --- CM-mount planning and evaluation (Eqs. 17, 28-31) ---
+      {"plan (quartic, b4 = 1)", [] { return plan(f.cm, f.th_in, f.th_fin, S(10), S(1)).ok(); }},
+      {"plan (refused: HOutOfRange)", [] { return plan(f.cm, f.th_in, f.th_fin, S(10), S(500)).code() == ErrorCode::HOutOfRange; }},
+      {"evaluate (0, T/3, T)", [] {
+         return evaluate(f.plan, S(0)).ok() && evaluate(f.plan, S(10) / S(3)).ok() && evaluate(f.plan, S(10)).ok();
+       }},
+      {"peaks", [] { return peaks(f.plan).tau(0) > S(0); }},
+      {"plan_max_margin (degree 4)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10)).ok(); }},
+      {"max_margin_b4", [] { return max_margin_b4(f.cm, f.th_in, f.th_fin).ok(); }},
+      {"plan_max_margin (degree 5)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 5).ok(); }},
+      {"plan_max_margin (degree 6)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 6).ok(); }},
+      {"plan_max_margin (degree 7)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 7).ok(); }},
+      {"plan_max_margin (degree 8)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 8).ok(); }},
+      {"plan_max_margin (degree 9)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 9).ok(); }},
+      {"plan_max_margin (degree 10)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 10).ok(); }},
+      {"plan_max_margin (degree 11)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 11).ok(); }},
+      {"max_margin_shape (degree 11)", [] { return max_margin_shape(f.cm, f.th_in, f.th_fin, 11).ok(); }},
+      {"plan_with_shape (degree 8)", [] {
+         const S e[5] = {S(1), S(0.5), S(-0.25), S(0.1), S(0)};
+         return plan_with_shape(f.cm, f.th_in, f.th_fin, S(10), e, 5).ok();
+       }},
+      // --- CM-mount reachability (Eqs. 32-33) and the degree-n LP ---
+      {"b4_interval", [] { return !b4_interval(f.cm, f.th_in, f.th_fin).value.empty; }},
+      {"b4_interval (paper bounds)", [] { return !b4_interval(f.cm, f.th_in, f.th_fin, B4Bounds<S>::paper()).value.empty; }},
+      {"reachable_attitudes", [] { return !reachable_attitudes(f.cm, f.th_in, f.th_fin(1), f.th_fin(2)).value.empty; }},
+      {"reachable_attitudes (b4 unbounded)", [] {
+         return !reachable_attitudes(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), B4Bounds<S>::unbounded()).value.empty;
+       }},
+      {"reachable_attitudes_degree 5", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 5).value.empty; }, true},
+      {"reachable_attitudes_degree 7", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 7).value.empty; }, true},
+      {"reachable_attitudes_degree 9", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 9).value.empty; }, true},
+      {"reachable_attitudes_degree 11", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 11).value.empty; }, true},
+      // --- general mount point: transform, inverse, continuation ---
+      {"general_coefficients", [] { return general_coefficients(f.offset).ok(); }, true},
+      {"general_forward + transform_forward_general", [] {
+         return general_forward(f.gc, f.th_in).allFinite() && transform_forward_general(f.offset, f.th_in, S(0)).ok();
+       }, true},
+      {"general_jacobian + general_rates + general_fold_distance", [] {
+         return general_jacobian(f.gc, f.th_in).ok() &&
+                general_rates(f.gc, f.th_in, Vector3<S>(S(0.1), S(0.01), S(0.2))).ok() &&
+                general_fold_distance(f.gc, f.th_in) > S(0);
+       }, true},
+      {"general_inverse", [] {
+         const Vector3<S> x = general_forward(f.gc, f.gplan.knots[100]);
+         return general_inverse(f.gc, x(0), x(1), x(2), f.gplan.knots[99]).ok();
+       }, true},
+      {"general_track_path (continuation)", [] {
+         return general_track_path(f.gc, f.uvw, kGeneralKnots, f.th_in, fx<S>().track_out).ok();
+       }, true},
+      // --- general mount point: planners, evaluation, reachability ---
+      {"plan_general", [] { return plan_general(f.offset, f.th_in, f.off_fin, S(10), f.off_b4).ok(); }, true},
+      {"plan_general (r0 = 0)", [] { return plan_general(f.cm, f.th_in, f.th_fin, S(10), S(1)).ok(); }, true},
+      {"plan_numeric", [] { return plan_numeric(f.offset, f.th_in, f.off_fin, S(10)).ok(); }, true},
+      {"plan_general_max_margin", [] { return plan_general_max_margin(f.offset, f.th_in, f.off_fin, S(10)).ok(); }, true},
+      {"evaluate_general (analytic)", [] { return evaluate(f.gplan, S(3)).ok() && evaluate_general(f.gplan, S(7)).ok(); }, true},
+      {"evaluate_general (numeric)", [] { return evaluate(f.nplan, S(3)).ok(); }, true},
+      {"peaks_general", [] { return peaks_general(f.gplan, 201).ok() && peaks_general(f.nplan, 201).ok(); }, true},
+      {"b4_interval_general", [] { return !b4_interval_general(f.offset, f.th_in, f.off_fin).value.empty; }, true},
+      {"reachable_attitudes_general", [] {
+         return reachable_attitudes_general(f.offset, f.th_in, f.th_fin(1), f.th_fin(2)).value.n >= 1;
+       }, true},
+  };
+  for (Case& c : v) c.name = std::string(prefix) + c.name;
+  return v;
+}
+
+// The counter itself must see heap use, or a pass would prove nothing.
+bool counter_works() {
+  bool ok = false;
+  const Count c1 = measure(
+      [] {
+        std::vector<double>* p = new std::vector<double>(100, 1.0);
+        const bool r = p->size() == 100;
+        delete p;
+        return r;
+      },
+      ok);
+  void* volatile raw = nullptr;
+  const Count c2 = measure(
+      [&] {
+        raw = std::malloc(64);
+        std::free(raw);
+        return true;
+      },
+      ok);
+  Eigen::internal::set_is_malloc_allowed(true);
+  std::printf("self-check: new std::vector counted %ld allocations / %ld frees, malloc %ld / %ld\n", c1.allocs,
+              c1.frees, c2.allocs, c2.frees);
+  return c1.allocs >= 2 && c1.frees >= 2 && c2.allocs == 1 && c2.frees == 1;
+}
+
+}  // namespace
+
+int main() {
+  if (!counter_works()) {
+    std::fprintf(stderr, "FAILED: the counting allocator does not see allocations\n");
+    return 1;
+  }
+  if (!make_fixture<double>() || !make_fixture<float>()) {
+    std::fprintf(stderr, "FAILED: fixtures (the example plans) could not be made\n");
+    return 1;
+  }
+  std::vector<Case> all = cases<double>("double: ");
+  for (const Case& c : cases<float>("float: ")) all.push_back(c);
+  int failures = 0;
+  for (const Case& c : all) {
+    bool ok = false;
+    const Count n = measure(c.fn, ok);
+    const bool need_ok = !(c.float_may_fail && c.name.rfind("float", 0) == 0);
+    const bool pass = (ok || !need_ok) && n.allocs == 0 && n.frees == 0;
+    std::printf("%-4s %-62s allocs %ld frees %ld%s\n", pass ? "ok" : "FAIL", c.name.c_str(), n.allocs, n.frees,
+                ok ? "" : (need_ok ? "  (call did not behave as expected)" : "  (returned an error, known for float)"));
+    if (!pass) ++failures;
+  }
+  std::printf("test_noalloc: %zu entry points, %d failing\n", all.size(), failures);
+  return failures == 0 ? 0 : 1;
+}
