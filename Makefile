@@ -9,11 +9,13 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ python3 python3-venv python3-dev \
   clang-14 libclang-rt-14-dev
+# make firmware (bare-metal Cortex-M4F images run under QEMU; firmware/run_firmware.sh).
+APT_PACKAGES += gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
 PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy
 # Test-only, optional: the Pinocchio cross-check is skipped where it cannot be installed.
 PIP_OPTIONAL := pin
 
-.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean
+.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean firmware
 
 all: build
 
@@ -84,7 +86,12 @@ test-fuzz: deps
 test-python: venv
 	$(PY) -m pytest -q tests/python
 
-test: test-cpp test-asan test-fuzz test-python
+test: test-cpp test-asan test-fuzz test-python firmware
+
+# Bare metal: the core on a Cortex-M4F (float and double images in build-firmware/, newlib-nano, no heap or printf
+# symbols), run under qemu-system-arm mps2-an386 with semihosting and compared with the host's double results.
+firmware: deps
+	./firmware/run_firmware.sh
 
 # Benchmarks (never part of make test): C++ at -O3 -DNDEBUG, then Python against NumPy / SciPy.
 BENCH_BUILD ?= $(BUILD)-bench
@@ -96,4 +103,4 @@ bench: deps venv
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 
 clean:
-	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out
+	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out build-firmware
