@@ -100,6 +100,7 @@ bench: deps venv
 	  -DFFPLAN_BUILD_TESTS=OFF -DFFPLAN_BUILD_EXAMPLES=OFF
 	cmake --build $(BENCH_BUILD) -j $(JOBS)
 	./$(BENCH_BUILD)/bench/bench_core
+	./$(BENCH_BUILD)/bench/bench_plan_distribution
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 
 clean:

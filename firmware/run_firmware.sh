@@ -33,6 +33,12 @@ for s in double float; do
   echo "$elf: no malloc/free/printf/_sbrk symbols"
 done
 arm-none-eabi-size "$OUT"/ffplan_firmware_{float,double}.elf
+# Worst-case stack from -fstack-usage / -fcallgraph-info (fails on an unbounded cycle or an indirect call).
+# real_roots_in recurses on p' down to degree 2: at most 10 frames for the capacity-12 polynomials (degree <= 11).
+for s in double float; do
+  python3 firmware/stack_usage.py "$OUT/ffplan_firmware_$s.elf" "$OUT/ffplan_firmware_$s.cpp.ci" "$OUT/startup.c.ci" \
+    --recursion real_roots_in=10 | tee "$OUT/stack_$s.txt"
+done
 
 # Host reference: the same source, host compiler, double.
 ${CXX:-g++} -std=c++17 -O2 -Wall -Wextra -Werror -Iinclude -I"$EIGEN_INC" firmware/ffplan_firmware.cpp \
