@@ -15,7 +15,7 @@ PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypoth
 # Test-only, optional: the Pinocchio cross-check is skipped where it cannot be installed.
 PIP_OPTIONAL := pin
 
-.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean firmware
+.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean firmware test-sundials7
 
 all: build
 
@@ -93,6 +93,11 @@ test: test-cpp test-asan test-fuzz test-python firmware
 firmware: deps
 	./firmware/run_firmware.sh
 
+# The verify target and its suites against SUNDIALS 7 (Debian 12 has 6.4.1): from the sundials4py wheel on PyPI
+# (tools/sundials7_check.sh says how). Not part of make test: it downloads a 38 MB wheel.
+test-sundials7: deps
+	./tools/sundials7_check.sh
+
 # Benchmarks (never part of make test): C++ at -O3 -DNDEBUG, then Python against NumPy / SciPy.
 BENCH_BUILD ?= $(BUILD)-bench
 bench: deps venv
@@ -104,4 +109,4 @@ bench: deps venv
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 
 clean:
-	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out build-firmware
+	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out build-firmware build-sundials7 build-sundials7-prefix

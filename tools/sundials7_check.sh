@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# make test-sundials7: build ffplan::verify and its ctest suites against SUNDIALS 7 and run them.
+# Debian 12 ships SUNDIALS 6.4.1 only (no bookworm-backports build), so SUNDIALS 7 comes from PyPI: the official
+# sundials4py wheel (7.9.0) ships the SUNDIALS headers and one Python extension with the SUNDIALS libraries
+# (CVODES, N_Vector serial, SUNNonlinSol fixed point, ...) linked in and their C symbols exported. The wheel is for
+# CPython >= 3.12 (abi3); we never import it: the C API is linked directly, with libpython3.11 supplying the Python
+# data symbols the extension refers to (its Python functions are never called). The wheel has CVODES, not CVODE
+# (same CVode* API, a superset): a one-line cvode/cvode.h shim includes cvodes/cvodes.h.
+# A compatibility check of the SUNDIALS 7 API, not a supported way to ship ffplan::verify. Nothing here runs at
+# CMake configure time; pip downloads the wheel (cached in $SUNDIALS7_DIR).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VERSION=${SUNDIALS7_VERSION:-7.9.0}
+DIR=${SUNDIALS7_DIR:-build-sundials7-prefix}
+BUILD=${SUNDIALS7_BUILD:-build-sundials7}
+JOBS=${JOBS:-2}
+PY=${PYTHON:-python3}
+PYLIB=$($PY -c 'import sysconfig; print(sysconfig.get_config_var("LIBDIR") + "/" + sysconfig.get_config_var("LDLIBRARY"))')
+if [ ! -f "$DIR/lib/libsundials4py_core.so" ]; then
+  rm -rf "$DIR" && mkdir -p "$DIR/wheel" "$DIR/include/cvode" "$DIR/lib"
+  $PY -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --platform manylinux_2_28_x86_64 \
+    "sundials4py==$VERSION" -d "$DIR/wheel"
+  $PY -m zipfile -e "$DIR"/wheel/sundials4py-*.whl "$DIR/wheel/x"
+  cp -r "$DIR"/wheel/x/include/. "$DIR/include/"
+  cp "$DIR"/wheel/x/sundials4py.abi3.so "$DIR/lib/libsundials4py_core.so"
+  printf '%s\n' '// The sundials4py wheel ships CVODES (a superset of CVODE, same CVode* API), not CVODE.' '#pragma once' \
+    '#include <cvodes/cvodes.h>' > "$DIR/include/cvode/cvode.h"
+  rm -rf "$DIR/wheel/x"
+fi
+grep -q "SUNDIALS_VERSION \"$VERSION\"" "$DIR/include/sundials/sundials_config.h"
+PREFIX=$(cd "$DIR" && pwd)
+cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFFPLAN_BUILD_EXAMPLES=OFF \
+  "-DFFPLAN_SUNDIALS_TARGETS=$PREFIX/lib/libsundials4py_core.so;$PYLIB" \
+  "-DCMAKE_CXX_FLAGS=-isystem $PREFIX/include" \
+  "-DCMAKE_EXE_LINKER_FLAGS=-Wl,--allow-shlib-undefined -Wl,-rpath,$PREFIX/lib"
+TESTS="test_planner test_errors test_float test_reachability test_simulate test_general_planner"
+cmake --build "$BUILD" -j "$JOBS" --target $TESTS
+# The suites must use the SUNDIALS 7 headers and library, not Debian's 6.4.1 (also in the default include path).
+test "$(printf '#include <sundials/sundials_config.h>\nSUNDIALS_VERSION_MAJOR\n' | ${CXX:-c++} -E -P -isystem "$PREFIX/include" -x c++ - | tail -n 1)" = 7
+for t in $TESTS; do
+  if ldd "$BUILD/tests/$t" | grep -q 'libsundials_cvode'; then echo "FAILED: $t links Debian's SUNDIALS 6" >&2; exit 1; fi
+  ldd "$BUILD/tests/$t" | grep -q 'libsundials4py_core' || { echo "FAILED: $t does not link SUNDIALS 7" >&2; exit 1; }
+done
+echo "SUNDIALS $VERSION (sundials4py wheel): headers and library in use"
+cd "$BUILD" && ctest --output-on-failure -j "$JOBS" -R "^($(echo $TESTS | tr ' ' '|'))\$"
