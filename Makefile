@@ -11,11 +11,13 @@ APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ pytho
   clang-14 libclang-rt-14-dev
 # make firmware (bare-metal Cortex-M4F images run under QEMU; firmware/run_firmware.sh).
 APT_PACKAGES += gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+# make lint.
+APT_PACKAGES += clang-tidy-14 cppcheck
 PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy
 # Test-only, optional: the Pinocchio cross-check is skipped where it cannot be installed.
 PIP_OPTIONAL := pin
 
-.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean firmware test-sundials7
+.PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean firmware test-sundials7 lint
 
 all: build
 
@@ -92,6 +94,11 @@ test: test-cpp test-asan test-fuzz test-python firmware
 # symbols), run under qemu-system-arm mps2-an386 with semihosting and compared with the host's double results.
 firmware: deps
 	./firmware/run_firmware.sh
+
+# Static analysis of include/ffplan: clang-tidy (.clang-tidy) and cppcheck through lint/ffplan_lint.cpp (every entry
+# point instantiated for float and double); known findings and suppressions are listed with reasons in lint/.
+lint: deps
+	python3 lint/run_lint.py
 
 # The verify target and its suites against SUNDIALS 7 (Debian 12 has 6.4.1): from the sundials4py wheel on PyPI
 # (tools/sundials7_check.sh says how). Not part of make test: it downloads a 38 MB wheel.
