@@ -251,6 +251,23 @@ std::vector<Case> cases(const char* prefix) {
       // --- CM-mount planning and evaluation (Eqs. 17, 28-31) ---
       {"plan (quartic, b4 = 1)", [] { return plan(f.cm, f.th_in, f.th_fin, S(10), S(1)).ok(); }},
       {"plan (refused: HOutOfRange)", [] { return plan(f.cm, f.th_in, f.th_fin, S(10), S(500)).code() == ErrorCode::HOutOfRange; }},
+      {"cm_path_unchecked (diagnostics of a refused path)", [] {
+         const S b4 = S(500);
+         const auto r = cm_path_unchecked(f.cm, f.th_in, f.th_fin, &b4, 1);
+         return r.ok() && !r.value.valid && r.value.h_range.max > S(1);
+       }},
+      {"make_cm_path + evaluate_path (CM) + TimingLaw + state_from", [] {
+         const S b4 = S(1);
+         const auto c = make_cm_path(cm_coefficients(f.cm).value, f.cm, f.th_in, f.th_fin, &b4, 1);
+         if (!c) return false;
+         const TimingLaw<S> law{TimingKind::Quintic, S(10)};
+         const TimingPoint<S> tp = law.at(S(4));
+         return state_from(c.value.k, evaluate_path(c.value, tp.s), tp, S(4)).tau.allFinite();
+       }},
+      {"error table: to_string, describe, category", [] {
+         return to_string(ErrorCode::HOutOfRange)[0] != '\0' && describe(ErrorCode::HOutOfRange)[0] != '\0' &&
+                category(ErrorCode::HOutOfRange) == ErrorCategory::Infeasible;
+       }},
       {"evaluate (0, T/3, T)", [] {
          return evaluate(f.plan, S(0)).ok() && evaluate(f.plan, S(10) / S(3)).ok() && evaluate(f.plan, S(10)).ok();
        }},
@@ -300,6 +317,19 @@ std::vector<Case> cases(const char* prefix) {
       // --- general mount point: planners, evaluation, reachability ---
       {"plan_general", [] { return plan_general(f.offset, f.th_in, f.off_fin, S(10), f.off_b4).ok(); }, true},
       {"plan_general (r0 = 0)", [] { return plan_general(f.cm, f.th_in, f.th_fin, S(10), S(1)).ok(); }, true},
+      {"plan_general_with_shape + GeneralDiagnostics", [] {
+         GeneralDiagnostics<S> d;
+         const S e[2] = {f.off_b4, S(0)};
+         return plan_general_with_shape(f.offset, f.th_in, f.off_fin, S(10), e, 2, 0, &d).ok() && d.has_v_range;
+       }, true},
+      {"plan_general (refused, diagnostics)", [] {
+         GeneralDiagnostics<S> d;
+         const S e = S(1e4);
+         return !plan_general_with_shape(f.offset, f.th_in, f.off_fin, S(10), &e, 1, 0, &d).ok() && d.has_v_range;
+       }},
+      {"evaluate_path (general: analytic, numeric)", [] {
+         return evaluate_path(f.gplan, S(0.3)).ok() && evaluate_path(f.nplan, S(0.3)).ok();
+       }, true},
       {"plan_numeric", [] { return plan_numeric(f.offset, f.th_in, f.off_fin, S(10)).ok(); }, true},
       {"plan_general_max_margin", [] { return plan_general_max_margin(f.offset, f.th_in, f.off_fin, S(10)).ok(); }, true},
       {"evaluate_general (analytic)", [] { return evaluate(f.gplan, S(3)).ok() && evaluate_general(f.gplan, S(7)).ok(); }, true},
