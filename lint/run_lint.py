@@ -2,7 +2,7 @@
 """make lint: clang-tidy (.clang-tidy) and cppcheck over include/ffplan, through lint/ffplan_lint.cpp.
 
 A finding fails the run unless it is listed, with the reason, in lint/clang-tidy-known.txt (clang-tidy; keyed by
-file, check and message, not by line, so that edits elsewhere in a header do not invalidate it) or suppressed in
+file, check and message (or re:REGEX for the message), not by line, so that edits elsewhere in a header do not invalidate it) or suppressed in
 lint/cppcheck-suppressions.txt (cppcheck). Listed findings that no longer occur are reported so that the list can
 shrink. Prints the count of findings by check.
 """
@@ -65,9 +65,19 @@ def main():
     print(f"clang-tidy ({TIDY}, .clang-tidy): {len(tidy)} findings")
     for check, n in collections.Counter(f[2] for f in tidy).most_common():
         print(f"  {n:3d} {check}")
-    for path, line, check, msg in tidy:
+    def match(path, check, msg):
         key = f"{path}|{check}|{msg}"
         if key in known:
+            return key
+        for k in known:  # message given as a regular expression: file|check|re:PATTERN
+            kp, kc, km = (k.split("|", 2) + ["", ""])[:3]
+            if kp == path and kc == check and km.startswith("re:") and re.fullmatch(km[3:], msg):
+                return k
+        return None
+
+    for path, line, check, msg in tidy:
+        key = match(path, check, msg)
+        if key:
             seen.add(key)
             print(f"  known   {path}:{line} [{check}] {msg}  ({known[key]})")
         else:
@@ -80,6 +90,10 @@ def main():
     for path, line, cid, msg in cc:
         bad += 1
         print(f"  NEW     {path}:{line} [{cid}] {msg}")
+        if cid == "syntaxError":
+            print("          cppcheck stops at a syntax error and analyses nothing else in the translation unit; "
+                  "cppcheck 2.10 misparses `t < Scalar(0) ? ... : (t > T ? T : t)` as a template argument list: "
+                  "parenthesising `(t < Scalar(0))` is enough")
     print("lint: clean" if bad == 0 else f"lint: {bad} new finding(s)")
     sys.exit(1 if bad else 0)
 
