@@ -363,10 +363,11 @@ bool counter_works() {
         return true;
       },
       ok);
-  Eigen::internal::set_is_malloc_allowed(true);
-  std::printf("self-check: new std::vector counted %ld allocations / %ld frees, malloc %ld / %ld\n", c1.allocs,
-              c1.frees, c2.allocs, c2.frees);
-  return c1.allocs >= 2 && c1.frees >= 2 && c2.allocs == 1 && c2.frees == 1;
+  bool eigen_guard = false;  // Eigen's own malloc guard is on while a call runs
+  measure([] { return !Eigen::internal::is_malloc_allowed(); }, eigen_guard);
+  std::printf("self-check: new std::vector counted %ld allocations / %ld frees, malloc %ld / %ld; Eigen malloc guard %s\n",
+              c1.allocs, c1.frees, c2.allocs, c2.frees, eigen_guard ? "on" : "OFF");
+  return c1.allocs >= 2 && c1.frees >= 2 && c2.allocs == 1 && c2.frees == 1 && eigen_guard;
 }
 
 }  // namespace
