@@ -84,6 +84,8 @@ def main():
             print(f"DIFFERS {key}: firmware {fw[key]!r} host {r!r} |diff| {err:.3g} > {lim:.3g}")
             bad += 1
     print(f"{sys.argv[3]} image vs host double: {len(ref) - skipped} values compared, {bad} outside tolerance")
+    identical = sum(1 for k, r in ref.items() if k in fw and struct.pack(">d", fw[k]) == struct.pack(">d", r))
+    print(f"  {identical} of {len(ref)} values bit-identical to the host's")
     for cls, (ratio, err, key) in sorted(worst.items()):
         print(f"  {cls:12s} max |diff| {err:.3g} ({ratio:.2g} of its tolerance, at {key})")
     sys.exit(1 if bad else 0)
