@@ -8,9 +8,9 @@
 //     (false) is in force around the calls, so any Eigen heap allocation asserts (NDEBUG is undefined below so that
 //     eigen_assert is live even in a Release build).
 // Each call must also succeed (or fail with the expected code), so that its deep paths really ran.
-// To cover a new entry point: add one line to the list in cases<Scalar>() (a name and a lambda returning true when
-// the call behaved as expected). Own main, no Catch2 (Catch2 allocates). Not built under the sanitizers (they
-// replace malloc themselves).
+// To cover a new entry point: add one line to the list in cases<Scalar>() (any Scalar) or double_cases() (double
+// only): a name and a lambda returning true when the call behaved as expected. Own main, no Catch2 (Catch2
+// allocates). Not built under the sanitizers (they replace malloc themselves).
 #undef NDEBUG
 #ifndef EIGEN_RUNTIME_NO_MALLOC
 #error "compile with -DEIGEN_RUNTIME_NO_MALLOC"
@@ -149,15 +149,15 @@ using namespace ffplan;
 template <class S>
 struct Fixture {
   SystemParams<S> cm, offset;   // Table 1 (r0 = 0) and Table 1 with r0 = 0.5 m
+  Model<S> cm_model{}, offset_model{};
   Vector3<S> th_in, th_fin;     // the paper's example
   Vector3<S> off_fin;           // a goal of the offset mount inside its reachable set
   S off_b4 = 0;
   Plan<S> plan{};
-  GeneralPlan<S> gplan{}, nplan{};
+  GeneralPlan<S> gplan{}, nplan{};  // double only (the general-mount planners refuse float at compile time)
   GeneralCoefficients<S> gc{};
   Vector3<S> uvw[kGeneralKnots];
   Vector3<S> track_out[kGeneralKnots];
-  bool ready = false;
 };
 
 template <class S>
@@ -173,63 +173,63 @@ bool make_fixture() {
   f.cm = SystemParams<S>::paper_example();
   f.offset = f.cm;
   f.offset.r(0) = S(0.5);
+  f.cm_model = make_model(f.cm).value;
+  f.offset_model = make_model(f.offset).value;
   f.th_in = Vector3<S>(S(10) * deg, S(40) * deg, S(45) * deg);
   f.th_fin = Vector3<S>(S(-45) * deg, S(60) * deg, S(70) * deg);
   const auto p = plan(f.cm, f.th_in, f.th_fin, S(10), S(1));
   if (!p) return false;
   f.plan = p.value;
-  // Offset mount: the middle of the widest reachable interval and its b4, found in double (inputs only; nothing is
-  // compared). The general-mount planners do not converge in float (their tolerances are double-sized), so for
-  // float the same goal is used and only the absence of allocations is required.
-  const SystemParams<double> offd = [] {
-    SystemParams<double> q = SystemParams<double>::paper_example();
-    q.r(0) = 0.5;
-    return q;
-  }();
-  const Vector3<double> th_in_d = f.th_in.template cast<double>(), th_fin_d = f.th_fin.template cast<double>();
-  const auto R = reachable_attitudes_general(offd, th_in_d, th_fin_d(1), th_fin_d(2));
-  if (!R || R.value.n < 1) return false;
-  int best = 0;
-  for (int i = 1; i < R.value.n; ++i)
-    if (R.value.ok[i].hi - R.value.ok[i].lo > R.value.ok[best].hi - R.value.ok[best].lo) best = i;
-  f.off_fin = Vector3<S>(S((R.value.ok[best].lo + R.value.ok[best].hi) / 2), f.th_fin(1), f.th_fin(2));
-  f.off_b4 = S(R.value.ok[best].b4_mid);
-  const bool is_double = sizeof(S) == sizeof(double);
-  const auto g = plan_general(f.offset, f.th_in, f.off_fin, S(10), f.off_b4);
-  if (!g && is_double) return false;
-  f.gplan = g.value;
-  NumericOptions<S> nopt;
-  if (!is_double) nopt.tolerance = S(1e-5);
-  const auto n = plan_numeric(f.offset, f.th_in, f.off_fin, S(10), nopt);
-  if (!n) return false;
-  f.nplan = n.value;
   f.gc = general_coefficients(f.offset).value;
-  const auto& knots = is_double ? f.gplan.knots : f.nplan.knots;
-  S w_prev = general_forward(f.gc, knots[0])(2);
-  for (int i = 0; i < kGeneralKnots; ++i) {
-    f.uvw[i] = general_forward(f.gc, knots[i], w_prev);
-    w_prev = f.uvw[i](2);
+  if constexpr (sizeof(S) >= sizeof(double)) {
+    // Offset mount: the middle of the widest reachable interval and its b4 (inputs only; nothing is compared).
+    const auto R = reachable_attitudes_general(f.offset, f.th_in, f.th_fin(1), f.th_fin(2));
+    if (!R || R.value.n < 1) return false;
+    int best = 0;
+    for (int i = 1; i < R.value.n; ++i)
+      if (R.value.ok[i].hi - R.value.ok[i].lo > R.value.ok[best].hi - R.value.ok[best].lo) best = i;
+    f.off_fin = Vector3<S>((R.value.ok[best].lo + R.value.ok[best].hi) / 2, f.th_fin(1), f.th_fin(2));
+    f.off_b4 = R.value.ok[best].b4_mid;
+    const auto g = plan_general(f.offset, f.th_in, f.off_fin, S(10), f.off_b4);
+    const auto n = plan_numeric(f.offset, f.th_in, f.off_fin, S(10));
+    if (!g || !n) return false;
+    f.gplan = g.value;
+    f.nplan = n.value;
+  } else {  // the double fixture's goal and path, rounded
+    const Fixture<double>& d = fx<double>();
+    f.off_fin = d.off_fin.template cast<S>();
+    f.off_b4 = S(d.off_b4);
   }
-  f.ready = true;
+  // The analytic plan's joint path in (u, v, w), for the continuation (general_track_path).
+  const Fixture<double>& d = fx<double>();
+  const GeneralCoefficients<double> gd = general_coefficients(d.offset).value;
+  double w_prev = general_forward(gd, d.gplan.knots[0])(2);
+  for (int i = 0; i < kGeneralKnots; ++i) {
+    const Vector3<double> x = general_forward(gd, d.gplan.knots[i], w_prev);
+    f.uvw[i] = x.template cast<S>();
+    w_prev = x(2);
+  }
   return true;
 }
 
 struct Case {
   std::string name;
   bool (*fn)();
-  // In float the call is known to fail (general mount: GeneralInverseOptions::tolerance 1e-13, kSheetTolerance 1e-8;
-  // degree-n LP: solve_sip's 1e-12 violation test): its result is not required, zero allocations still are.
-  bool float_may_fail = false;
+  // The call's result is not required, only zero allocations: float general_inverse / general_track_path, whose
+  // default Newton tolerance (GeneralInverseOptions::tolerance = 1e-13) float cannot reach.
+  bool result_optional = false;
 };
 
-// Every core entry point, with inputs that reach its deep paths. One line per call: add new ones here.
+// Every core entry point that serves any Scalar, with inputs that reach its deep paths. One line per call: add new
+// ones here (double-only ones in double_cases()).
 template <class S>
-std::vector<Case> cases(const char* prefix) {
+std::vector<Case> cases() {
   using F = Fixture<S>;
   static const F& f = fx<S>();
-  std::vector<Case> v = {
-      // --- parameters, dynamics (Eqs. 1-6, A1-A2) ---
+  return {
+      // --- parameters, model, dynamics (Eqs. 1-6, A1-A2) ---
       {"validate", [] { return f.cm.validate().ok(); }},
+      {"make_model (CM, offset)", [] { return make_model(f.cm).ok() && make_model(f.offset).value.has_general; }},
       {"inertia_constants + d_terms", [] { return std::isfinite(d_terms(inertia_constants(f.cm), Vector2<S>(S(0.3), S(0.2))).D); }},
       {"d_terms_absolute", [] { return std::isfinite(d_terms_absolute(f.cm, f.th_in).D); }},
       {"reduced_inertia", [] { return reduced_inertia(f.cm, Vector2<S>(S(0.3), S(0.2))).allFinite(); }},
@@ -243,6 +243,10 @@ std::vector<Case> cases(const char* prefix) {
                 std::isfinite(angular_momentum(f.cm, f.th_in, Vector3<S>(S(0.1), S(0.2), S(0.3)))) &&
                 std::isfinite(spacecraft_rate(f.cm, Vector2<S>(S(0.3), S(0.2)), Vector2<S>(S(0.1), S(-0.2))));
        }},
+      {"error table: to_string, describe, category", [] {
+         return to_string(ErrorCode::HOutOfRange)[0] != '\0' && describe(ErrorCode::HOutOfRange)[0] != '\0' &&
+                category(ErrorCode::HOutOfRange) == ErrorCategory::Infeasible;
+       }},
       // --- CM-mount transform (Eqs. 21-27) ---
       {"transform_forward + transform_inverse", [] {
          const auto a = transform_forward(f.cm, f.th_in);
@@ -251,6 +255,10 @@ std::vector<Case> cases(const char* prefix) {
       // --- CM-mount planning and evaluation (Eqs. 17, 28-31) ---
       {"plan (quartic, b4 = 1)", [] { return plan(f.cm, f.th_in, f.th_fin, S(10), S(1)).ok(); }},
       {"plan (refused: HOutOfRange)", [] { return plan(f.cm, f.th_in, f.th_fin, S(10), S(500)).code() == ErrorCode::HOutOfRange; }},
+      {"plan_with_shape (degree 8)", [] {
+         const S e[5] = {S(1), S(0.5), S(-0.25), S(0.1), S(0)};
+         return plan_with_shape(f.cm, f.th_in, f.th_fin, S(10), e, 5).ok();
+       }},
       {"cm_path_unchecked (diagnostics of a refused path)", [] {
          const S b4 = S(500);
          const auto r = cm_path_unchecked(f.cm, f.th_in, f.th_fin, &b4, 1);
@@ -264,16 +272,45 @@ std::vector<Case> cases(const char* prefix) {
          const TimingPoint<S> tp = law.at(S(4));
          return state_from(c.value.k, evaluate_path(c.value, tp.s), tp, S(4)).tau.allFinite();
        }},
-      {"error table: to_string, describe, category", [] {
-         return to_string(ErrorCode::HOutOfRange)[0] != '\0' && describe(ErrorCode::HOutOfRange)[0] != '\0' &&
-                category(ErrorCode::HOutOfRange) == ErrorCategory::Infeasible;
-       }},
       {"evaluate (0, T/3, T)", [] {
          return evaluate(f.plan, S(0)).ok() && evaluate(f.plan, S(10) / S(3)).ok() && evaluate(f.plan, S(10)).ok();
        }},
       {"peaks", [] { return peaks(f.plan).tau(0) > S(0); }},
       {"plan_max_margin (degree 4)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10)).ok(); }},
       {"max_margin_b4", [] { return max_margin_b4(f.cm, f.th_in, f.th_fin).ok(); }},
+      // --- CM-mount reachability (Eqs. 32-33) ---
+      {"b4_interval", [] { return !b4_interval(f.cm, f.th_in, f.th_fin).value.empty; }},
+      {"b4_interval (paper bounds)", [] { return !b4_interval(f.cm, f.th_in, f.th_fin, B4Bounds<S>::paper()).value.empty; }},
+      {"reachable_attitudes", [] { return !reachable_attitudes(f.cm, f.th_in, f.th_fin(1), f.th_fin(2)).value.empty; }},
+      {"reachable_attitudes (b4 unbounded)", [] {
+         return !reachable_attitudes(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), B4Bounds<S>::unbounded()).value.empty;
+       }},
+      // --- general mount point: transform, inverse, continuation ---
+      {"general_coefficients", [] { return general_coefficients(f.offset).ok(); }},
+      {"general_forward + transform_forward_general", [] {
+         return general_forward(f.gc, f.th_in).allFinite() && transform_forward_general(f.offset, f.th_in, S(0)).ok();
+       }},
+      {"general_jacobian + general_rates + general_fold_distance", [] {
+         return general_jacobian(f.gc, f.th_in).ok() &&
+                general_rates(f.gc, f.th_in, Vector3<S>(S(0.1), S(0.01), S(0.2))).ok() &&
+                general_fold_distance(f.gc, f.th_in) > S(0);
+       }},
+      {"general_inverse", [] {
+         return general_inverse(f.gc, f.uvw[100](0), f.uvw[100](1), f.uvw[100](2),
+                                Vector3<S>(fx<double>().gplan.knots[99].template cast<S>())).ok();
+       }, bool(sizeof(S) < sizeof(double))},
+      {"general_track_path (continuation)", [] {
+         return general_track_path(f.gc, f.uvw, kGeneralKnots, f.th_in, fx<S>().track_out).ok();
+       }, bool(sizeof(S) < sizeof(double))},
+  };
+}
+
+// Entry points that need Scalar = double (general-mount planners, the degree-n LP, the front door).
+std::vector<Case> double_cases() {
+  using S = double;
+  static const Fixture<S>& f = fx<S>();
+  return {
+      // --- CM mount: shapes of degree 5..11 and the degree-n LP ---
       {"plan_max_margin (degree 5)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 5).ok(); }},
       {"plan_max_margin (degree 6)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 6).ok(); }},
       {"plan_max_margin (degree 7)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 7).ok(); }},
@@ -282,66 +319,74 @@ std::vector<Case> cases(const char* prefix) {
       {"plan_max_margin (degree 10)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 10).ok(); }},
       {"plan_max_margin (degree 11)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 11).ok(); }},
       {"max_margin_shape (degree 11)", [] { return max_margin_shape(f.cm, f.th_in, f.th_fin, 11).ok(); }},
-      {"plan_with_shape (degree 8)", [] {
-         const S e[5] = {S(1), S(0.5), S(-0.25), S(0.1), S(0)};
-         return plan_with_shape(f.cm, f.th_in, f.th_fin, S(10), e, 5).ok();
-       }},
-      // --- CM-mount reachability (Eqs. 32-33) and the degree-n LP ---
-      {"b4_interval", [] { return !b4_interval(f.cm, f.th_in, f.th_fin).value.empty; }},
-      {"b4_interval (paper bounds)", [] { return !b4_interval(f.cm, f.th_in, f.th_fin, B4Bounds<S>::paper()).value.empty; }},
-      {"reachable_attitudes", [] { return !reachable_attitudes(f.cm, f.th_in, f.th_fin(1), f.th_fin(2)).value.empty; }},
-      {"reachable_attitudes (b4 unbounded)", [] {
-         return !reachable_attitudes(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), B4Bounds<S>::unbounded()).value.empty;
-       }},
-      {"reachable_attitudes_degree 5", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 5).value.empty; }, true},
-      {"reachable_attitudes_degree 7", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 7).value.empty; }, true},
-      {"reachable_attitudes_degree 9", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 9).value.empty; }, true},
-      {"reachable_attitudes_degree 11", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 11).value.empty; }, true},
-      // --- general mount point: transform, inverse, continuation ---
-      {"general_coefficients", [] { return general_coefficients(f.offset).ok(); }, true},
-      {"general_forward + transform_forward_general", [] {
-         return general_forward(f.gc, f.th_in).allFinite() && transform_forward_general(f.offset, f.th_in, S(0)).ok();
-       }, true},
-      {"general_jacobian + general_rates + general_fold_distance", [] {
-         return general_jacobian(f.gc, f.th_in).ok() &&
-                general_rates(f.gc, f.th_in, Vector3<S>(S(0.1), S(0.01), S(0.2))).ok() &&
-                general_fold_distance(f.gc, f.th_in) > S(0);
-       }, true},
-      {"general_inverse", [] {
-         const Vector3<S> x = general_forward(f.gc, f.gplan.knots[100]);
-         return general_inverse(f.gc, x(0), x(1), x(2), f.gplan.knots[99]).ok();
-       }, true},
-      {"general_track_path (continuation)", [] {
-         return general_track_path(f.gc, f.uvw, kGeneralKnots, f.th_in, fx<S>().track_out).ok();
-       }, true},
+      {"reachable_attitudes_degree 5", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 5).value.empty; }},
+      {"reachable_attitudes_degree 7", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 7).value.empty; }},
+      {"reachable_attitudes_degree 9", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 9).value.empty; }},
+      {"reachable_attitudes_degree 11", [] { return !reachable_attitudes_degree(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 11).value.empty; }},
       // --- general mount point: planners, evaluation, reachability ---
-      {"plan_general", [] { return plan_general(f.offset, f.th_in, f.off_fin, S(10), f.off_b4).ok(); }, true},
-      {"plan_general (r0 = 0)", [] { return plan_general(f.cm, f.th_in, f.th_fin, S(10), S(1)).ok(); }, true},
+      {"plan_general", [] { return plan_general(f.offset, f.th_in, f.off_fin, S(10), f.off_b4).ok(); }},
+      {"plan_general (r0 = 0)", [] { return plan_general(f.cm, f.th_in, f.th_fin, S(10), S(1)).ok(); }},
       {"plan_general_with_shape + GeneralDiagnostics", [] {
          GeneralDiagnostics<S> d;
          const S e[2] = {f.off_b4, S(0)};
          return plan_general_with_shape(f.offset, f.th_in, f.off_fin, S(10), e, 2, 0, &d).ok() && d.has_v_range;
-       }, true},
+       }},
       {"plan_general (refused, diagnostics)", [] {
          GeneralDiagnostics<S> d;
          const S e = S(1e4);
          return !plan_general_with_shape(f.offset, f.th_in, f.off_fin, S(10), &e, 1, 0, &d).ok() && d.has_v_range;
        }},
+      {"plan_numeric", [] { return plan_numeric(f.offset, f.th_in, f.off_fin, S(10)).ok(); }},
+      {"plan_general_max_margin", [] { return plan_general_max_margin(f.offset, f.th_in, f.off_fin, S(10)).ok(); }},
       {"evaluate_path (general: analytic, numeric)", [] {
          return evaluate_path(f.gplan, S(0.3)).ok() && evaluate_path(f.nplan, S(0.3)).ok();
-       }, true},
-      {"plan_numeric", [] { return plan_numeric(f.offset, f.th_in, f.off_fin, S(10)).ok(); }, true},
-      {"plan_general_max_margin", [] { return plan_general_max_margin(f.offset, f.th_in, f.off_fin, S(10)).ok(); }, true},
-      {"evaluate_general (analytic)", [] { return evaluate(f.gplan, S(3)).ok() && evaluate_general(f.gplan, S(7)).ok(); }, true},
-      {"evaluate_general (numeric)", [] { return evaluate(f.nplan, S(3)).ok(); }, true},
-      {"peaks_general", [] { return peaks_general(f.gplan, 201).ok() && peaks_general(f.nplan, 201).ok(); }, true},
-      {"b4_interval_general", [] { return !b4_interval_general(f.offset, f.th_in, f.off_fin).value.empty; }, true},
+       }},
+      {"evaluate_general (analytic)", [] { return evaluate(f.gplan, S(3)).ok() && evaluate_general(f.gplan, S(7)).ok(); }},
+      {"evaluate_general (numeric)", [] { return evaluate(f.nplan, S(3)).ok(); }},
+      {"peaks_general", [] { return peaks_general(f.gplan, 201).ok() && peaks_general(f.nplan, 201).ok(); }},
+      {"b4_interval_general", [] { return !b4_interval_general(f.offset, f.th_in, f.off_fin).value.empty; }},
       {"reachable_attitudes_general", [] {
          return reachable_attitudes_general(f.offset, f.th_in, f.th_fin(1), f.th_fin(2)).value.n >= 1;
-       }, true},
+       }},
+      // --- the front door: plan(Model, PlanRequest, PlanReport*) and AnyPlan ---
+      {"front door: CM, given b4 + evaluate(AnyPlan)", [] {
+         PlanReport<S> rep;
+         const auto r = plan(f.cm_model, PlanRequest<S>::with_b4(f.th_in, f.th_fin, S(10), S(1)), &rep);
+         return r.ok() && evaluate(r.value, S(5)).ok() && rep.has_margin;
+       }},
+      {"front door: CM, max margin, degree 7", [] {
+         return plan(f.cm_model, PlanRequest<S>::max_margin(f.th_in, f.th_fin, S(10), 7)).ok();
+       }},
+      {"front door: CM, refused (h_range in the report)", [] {
+         PlanReport<S> rep;
+         return !plan(f.cm_model, PlanRequest<S>::with_b4(f.th_in, f.th_fin, S(10), S(500)), &rep).ok() && rep.has_h_range;
+       }},
+      {"front door: offset, max margin (analytic)", [] {
+         PlanReport<S> rep;
+         const auto r = plan(f.offset_model, PlanRequest<S>::max_margin(f.th_in, f.off_fin, S(10)), &rep);
+         return r.ok() && !rep.fell_back && evaluate(r.value, S(5)).ok();
+       }},
+      {"front door: offset, numeric fallback", [] {
+         PlanReport<S> rep;
+         const auto r = plan(f.offset_model, PlanRequest<S>::with_b4(f.th_in, f.off_fin, S(10), S(1e4)), &rep);
+         return r.ok() && rep.fell_back && r.value.method == PlanMethod::Numeric;
+       }},
+      {"front door: numeric on request", [] {
+         PlanRequest<S> rq = PlanRequest<S>::max_margin(f.th_in, f.off_fin, S(10));
+         rq.method = MethodChoice::Numeric;
+         return plan(f.offset_model, rq).ok();
+       }},
   };
-  for (Case& c : v) c.name = std::string(prefix) + c.name;
-  return v;
+}
+
+std::vector<Case> float_only_cases() {
+  using S = float;
+  static const Fixture<S>& f = fx<S>();
+  return {
+      {"plan_max_margin (degree 7) refused in float: DegreeInvalid", [] {
+         return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 7).code() == ErrorCode::DegreeInvalid;
+       }},
+  };
 }
 
 // The counter itself must see heap use, or a pass would prove nothing.
@@ -381,16 +426,25 @@ int main() {
     std::fprintf(stderr, "FAILED: fixtures (the example plans) could not be made\n");
     return 1;
   }
-  std::vector<Case> all = cases<double>("double: ");
-  for (const Case& c : cases<float>("float: ")) all.push_back(c);
+  std::vector<Case> all;
+  auto add = [&](const char* prefix, std::vector<Case> v) {
+    for (Case& c : v) {
+      c.name = prefix + c.name;
+      all.push_back(c);
+    }
+  };
+  add("double: ", cases<double>());
+  add("double: ", double_cases());
+  add("float:  ", cases<float>());
+  add("float:  ", float_only_cases());
   int failures = 0;
   for (const Case& c : all) {
     bool ok = false;
     const Count n = measure(c.fn, ok);
-    const bool need_ok = !(c.float_may_fail && c.name.rfind("float", 0) == 0);
-    const bool pass = (ok || !need_ok) && n.allocs == 0 && n.frees == 0;
-    std::printf("%-4s %-62s allocs %ld frees %ld%s\n", pass ? "ok" : "FAIL", c.name.c_str(), n.allocs, n.frees,
-                ok ? "" : (need_ok ? "  (call did not behave as expected)" : "  (returned an error, known for float)"));
+    const bool pass = (ok || c.result_optional) && n.allocs == 0 && n.frees == 0;
+    std::printf("%-4s %-64s allocs %ld frees %ld%s\n", pass ? "ok" : "FAIL", c.name.c_str(), n.allocs, n.frees,
+                ok ? "" : (c.result_optional ? "  (returned an error; only the allocations are checked)"
+                                             : "  (call did not behave as expected)"));
     if (!pass) ++failures;
   }
   std::printf("test_noalloc: %zu entry points, %d failing\n", all.size(), failures);
