@@ -6,6 +6,8 @@
 //  - ARM (Cortex-M4F, freestanding, no printf, no heap): output by ARM semihosting SYS_WRITE0, exit by SYS_EXIT;
 //    the scalar type is FFPLAN_FW_SCALAR (float or double). startup_mps2.c and mps2_an386.ld make the image.
 //  - host (g++, double): the reference, the same lines on stdout.
+//  - FFPLAN_FW_FRONT_DOOR=1 (double only): the same plan made through the front door (make_model, plan(Model,
+//    PlanRequest)), to measure what the front door costs in code and stack.
 // Each number is printed as "key 0x<raw IEEE bits> <decimal>", the bits being exact (compare.py reads them), the
 // decimal (9 significant digits, written by hand) for people.
 #include <cstdint>
@@ -157,10 +159,21 @@ int main() {
   const Vector3<Scalar> goal(Scalar(-45) * deg, Scalar(60) * deg, Scalar(70) * deg);
   put_text("ffplan firmware, scalar = ", sizeof(Scalar) == 8 ? "double" : "float");
 
+#if FFPLAN_FW_FRONT_DOOR
+  // The front door: a validated model and a request (double only: it can fall back to the general-mount planners).
+  const Result<Model<Scalar>> model = make_model(p);
+  if (!model) fw_exit(0);
+  static Result<AnyPlan<Scalar>> r;  // about 8 kB (a Plan and a GeneralPlan): static, not on the stack
+  r = plan(model.value, PlanRequest<Scalar>::with_b4(start, goal, Scalar(10), Scalar(1)));
+  put_text("plan (front door): ", r.message());
+  if (!r || !r.value.is_cm) fw_exit(0);
+  const Plan<Scalar>& pl = r.value.cm;
+#else
   const Result<Plan<Scalar>> r = plan(p, start, goal, Scalar(10), Scalar(1));
   put_text("plan: ", r.message());
   if (!r) fw_exit(0);
   const Plan<Scalar>& pl = r.value;
+#endif
   put_value("alpha0", pl.alpha.alpha0);
   put_value("alpha1", pl.alpha.alpha1);
   put_value("alpha2", pl.alpha.alpha2);

@@ -19,11 +19,16 @@ FORBIDDEN='^(malloc|free|calloc|realloc|_malloc_r|_free_r|_calloc_r|_realloc_r|_
 arm-none-eabi-gcc $CPU -Os -Wall -Wextra -Werror -fstack-usage -fcallgraph-info=su -c firmware/startup_mps2.c \
   -o "$OUT/startup.o" -dumpbase "$OUT/startup.c"
 status=0
-for s in double float; do
+# Images: float and double (plan() of the CM planner), and double_frontdoor (the same plan through the front door,
+# make_model + plan(Model, PlanRequest): double only, as the front door can fall back to the general planners).
+IMAGES="double float double_frontdoor"
+for s in $IMAGES; do
   obj="$OUT/ffplan_firmware_$s.o" elf="$OUT/ffplan_firmware_$s.elf"
-  # -dumpbase puts the .su / .ci files next to the object, named after the scalar.
-  arm-none-eabi-g++ $CXXFLAGS -DFFPLAN_FW_SCALAR=$s -c firmware/ffplan_firmware.cpp -o "$obj" \
-    -dumpbase "$OUT/ffplan_firmware_$s.cpp"
+  scalar=${s%_frontdoor}
+  fd=0; [ "$s" != "$scalar" ] && fd=1
+  # -dumpbase puts the .su / .ci files next to the object, named after the image.
+  arm-none-eabi-g++ $CXXFLAGS -DFFPLAN_FW_SCALAR=$scalar -DFFPLAN_FW_FRONT_DOOR=$fd -c firmware/ffplan_firmware.cpp \
+    -o "$obj" -dumpbase "$OUT/ffplan_firmware_$s.cpp"
   arm-none-eabi-g++ $LDFLAGS -Wl,-Map="$OUT/ffplan_firmware_$s.map" "$obj" "$OUT/startup.o" -lm -o "$elf"
   if arm-none-eabi-nm -C "$elf" | awk '{ $1 = ""; $2 = ""; sub(/^  /, ""); print }' | sed 's/(.*//' |
        grep -E "$FORBIDDEN"; then
@@ -32,10 +37,10 @@ for s in double float; do
   fi
   echo "$elf: no malloc/free/printf/_sbrk symbols"
 done
-arm-none-eabi-size "$OUT"/ffplan_firmware_{float,double}.elf
+arm-none-eabi-size "$OUT"/ffplan_firmware_{float,double,double_frontdoor}.elf
 # Worst-case stack from -fstack-usage / -fcallgraph-info (fails on an unbounded cycle or an indirect call).
 # real_roots_in recurses on p' down to degree 2: at most 10 frames for the capacity-12 polynomials (degree <= 11).
-for s in double float; do
+for s in $IMAGES; do
   python3 firmware/stack_usage.py "$OUT/ffplan_firmware_$s.elf" "$OUT/ffplan_firmware_$s.cpp.ci" "$OUT/startup.c.ci" \
     --recursion real_roots_in=10 | tee "$OUT/stack_$s.txt"
 done
@@ -45,7 +50,7 @@ ${CXX:-g++} -std=c++17 -O2 -Wall -Wextra -Werror -Iinclude -I"$EIGEN_INC" firmwa
   -o "$OUT/ffplan_host_reference"
 "./$OUT/ffplan_host_reference" > "$OUT/host_double.txt"
 
-for s in double float; do
+for s in $IMAGES; do
   log="$OUT/qemu_$s.txt"
   rc=0
   timeout "$TIMEOUT" qemu-system-arm -machine mps2-an386 -nographic -monitor none -serial none \
@@ -57,6 +62,6 @@ for s in double float; do
     continue
   fi
   grep -E '^stack_used_bytes' "$log" | sed "s/^/$s image: /" || true
-  python3 firmware/compare.py "$OUT/host_double.txt" "$log" "$s" || status=1
+  python3 firmware/compare.py "$OUT/host_double.txt" "$log" "${s%_frontdoor}" || status=1
 done
 exit $status
