@@ -26,9 +26,13 @@ int use_all() {
   const auto r = plan(p, a, b, S(10), S(1));
   ok += evaluate(r.value, S(5)).ok() + (peaks(r.value).tau(0) > S(0));
   ok += plan_max_margin(p, a, b, S(10)).ok() + plan_max_margin(p, a, b, S(10), 7).ok();
-  ok += max_margin_b4(p, a, b).ok() + max_margin_shape(p, a, b, 9).ok();
+  ok += max_margin_b4(p, a, b).ok();
   ok += b4_interval(p, a, b).ok() + reachable_attitudes(p, a, b(1), b(2)).ok();
-  ok += reachable_attitudes_degree(p, a, b(1), b(2), 7).ok();
+  const S b4 = S(1);
+  ok += cm_path_unchecked(p, a, b, &b4, 1).ok() + make_model(p).ok();
+  const TimingPoint<S> tp = r.value.timing().at(S(3));
+  ok += state_from(r.value.k, evaluate_path(r.value, tp.s), tp, S(3)).tau.allFinite();
+  ok += (describe(ErrorCode::HOutOfRange)[0] != 0) + (category(ErrorCode::HOutOfRange) == ErrorCategory::Infeasible);
   const auto c = general_coefficients(q);
   ok += general_forward(c.value, a).allFinite() + transform_forward_general(q, a, S(0)).ok();
   ok += general_jacobian(c.value, a).ok() + general_rates(c.value, a, b).ok() + (general_fold_distance(c.value, a) > S(0));
@@ -37,14 +41,24 @@ int use_all() {
                        general_forward(c.value, a)};
   Vector3<S> out[4];
   ok += general_track_path(c.value, uvw, 4, a, out).ok();
-  const auto g = plan_general(q, a, b, S(10), S(0));
-  ok += evaluate(g.value, S(5)).ok() + peaks_general(g.value, 11).ok();
-  const auto n = plan_numeric(q, a, b, S(10));
-  ok += evaluate_general(n.value, S(5)).ok();
-  ok += plan_general_max_margin(q, a, b, S(10)).ok() + b4_interval_general(q, a, b).ok();
-  ok += reachable_attitudes_general(q, a, b(1), b(2)).ok();
-  ok += verify_attitude(r.value).ok() + verify_attitude(g.value).ok();
-  ok += simulate(r.value, p.template cast<double>()).ok() + simulate(n.value, q.template cast<double>()).ok();
+  if constexpr (sizeof(S) >= sizeof(double)) {  // double only: the general planners, the degree-n LP, the front door
+    ok += max_margin_shape(p, a, b, 9).ok() + reachable_attitudes_degree(p, a, b(1), b(2), 7).ok();
+    const auto g = plan_general(q, a, b, S(10), S(0));
+    ok += evaluate(g.value, S(5)).ok() + peaks_general(g.value, 11).ok() + evaluate_path(g.value, S(0.5)).ok();
+    GeneralDiagnostics<S> diag;
+    ok += plan_general_with_shape(q, a, b, S(10), &b4, 1, 0, &diag).ok();
+    const auto n = plan_numeric(q, a, b, S(10));
+    ok += evaluate_general(n.value, S(5)).ok();
+    ok += plan_general_max_margin(q, a, b, S(10)).ok() + b4_interval_general(q, a, b).ok();
+    ok += reachable_attitudes_general(q, a, b(1), b(2)).ok();
+    PlanReport<S> rep;
+    const auto fd = plan(make_model(q).value, PlanRequest<S>::max_margin(a, b, S(10)), &rep);
+    ok += evaluate(fd.value, S(5)).ok();
+    ok += verify_attitude(r.value).ok() + verify_attitude(g.value).ok();
+    ok += simulate(r.value, p).ok() + simulate(n.value, q).ok();
+  } else {
+    ok += verify_attitude(r.value).ok() + simulate(r.value, p.template cast<double>()).ok();
+  }
   return ok;
 }
 
