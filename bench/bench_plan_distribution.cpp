@@ -7,6 +7,7 @@
 // of that goal's feasible b4 interval (b4_interval): every goal plans. Each goal is timed 5 times (single calls,
 // steady_clock); the per-goal minimum is the algorithmic cost, the raw samples include preemption. The baseline,
 // measured in the same run, is one evaluate() of the paper's plan; times are also printed as multiples of it.
+// The same goals through the front door (plan(Model, PlanRequest::with_b4)) and with b4 by maximum margin.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -103,6 +104,10 @@ int main(int argc, char** argv) {
     report(what, mins, raw, base);
   };
   run("plan() (quartic, given b4)", [&](const Goal& G) { return plan(p, a, G.g, T, G.b4).value.h_range.max; });
+  const Model<double> model = make_model(p).value;
+  run("front door plan(Model, with_b4)", [&](const Goal& G) {
+    return plan(model, PlanRequest<double>::with_b4(a, G.g, T, G.b4)).value.cm.h_range.max;
+  });
   run("plan_max_margin() (degree 4)", [&](const Goal& G) { return plan_max_margin(p, a, G.g, T).value.h_range.max; });
   return 0;
 }
