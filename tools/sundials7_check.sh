@@ -6,6 +6,7 @@
 # CPython >= 3.12 (abi3); we never import it: the C API is linked directly, with libpython3.11 supplying the Python
 # data symbols the extension refers to (its Python functions are never called). The wheel has CVODES, not CVODE
 # (same CVode* API, a superset): a one-line cvode/cvode.h shim includes cvodes/cvodes.h.
+# ffplan finds SUNDIALS through its CMake package: a small SUNDIALSConfig.cmake is written for the prefix.
 # A compatibility check of the SUNDIALS 7 API, not a supported way to ship ffplan::verify. Nothing here runs at
 # CMake configure time; pip downloads the wheel (cached in $SUNDIALS7_DIR).
 set -euo pipefail
@@ -29,10 +30,38 @@ if [ ! -f "$DIR/lib/libsundials4py_core.so" ]; then
 fi
 grep -q "SUNDIALS_VERSION \"$VERSION\"" "$DIR/include/sundials/sundials_config.h"
 PREFIX=$(cd "$DIR" && pwd)
+# A SUNDIALS CMake package for that prefix (ffplan finds SUNDIALS only through its CMake package): SUNDIALS::core,
+# ::cvode and ::nvecserial, all the one library of the wheel.
+mkdir -p "$PREFIX/lib/cmake/sundials"
+cat > "$PREFIX/lib/cmake/sundials/SUNDIALSConfigVersion.cmake" <<CMAKE
+set(PACKAGE_VERSION $VERSION)
+if(PACKAGE_FIND_VERSION VERSION_GREATER PACKAGE_VERSION)
+  set(PACKAGE_VERSION_COMPATIBLE FALSE)
+else()
+  set(PACKAGE_VERSION_COMPATIBLE TRUE)
+endif()
+CMAKE
+cat > "$PREFIX/lib/cmake/sundials/SUNDIALSConfig.cmake" <<CMAKE
+# SUNDIALS $VERSION from the sundials4py wheel (tools/sundials7_check.sh): one library for every component.
+set(SUNDIALS_VERSION $VERSION)
+if(NOT TARGET SUNDIALS::core)
+  add_library(SUNDIALS::core SHARED IMPORTED)
+  set_target_properties(SUNDIALS::core PROPERTIES
+    IMPORTED_LOCATION "$PREFIX/lib/libsundials4py_core.so" IMPORTED_NO_SONAME TRUE
+    INTERFACE_INCLUDE_DIRECTORIES "$PREFIX/include"
+    INTERFACE_LINK_LIBRARIES "$PYLIB"
+    INTERFACE_LINK_OPTIONS "-Wl,--allow-shlib-undefined;-Wl,-rpath,$PREFIX/lib")
+  foreach(_c cvode nvecserial)
+    add_library(SUNDIALS::\${_c} INTERFACE IMPORTED)
+    set_target_properties(SUNDIALS::\${_c} PROPERTIES INTERFACE_LINK_LIBRARIES SUNDIALS::core)
+  endforeach()
+endif()
+foreach(_c \${SUNDIALS_FIND_COMPONENTS})
+  set(SUNDIALS_\${_c}_FOUND TRUE)
+endforeach()
+CMAKE
 cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFFPLAN_BUILD_EXAMPLES=OFF \
-  "-DFFPLAN_SUNDIALS_TARGETS=$PREFIX/lib/libsundials4py_core.so;$PYLIB" \
-  "-DCMAKE_CXX_FLAGS=-isystem $PREFIX/include" \
-  "-DCMAKE_EXE_LINKER_FLAGS=-Wl,--allow-shlib-undefined -Wl,-rpath,$PREFIX/lib"
+  "-DSUNDIALS_DIR=$PREFIX/lib/cmake/sundials"
 TESTS="test_planner test_errors test_float test_reachability test_simulate test_general_planner"
 cmake --build "$BUILD" -j "$JOBS" --target $TESTS
 # The suites must use the SUNDIALS 7 headers and library, not Debian's 6.4.1 (also in the default include path).
