@@ -62,13 +62,16 @@ endforeach()
 CMAKE
 cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFFPLAN_BUILD_EXAMPLES=OFF \
   "-DSUNDIALS_DIR=$PREFIX/lib/cmake/sundials"
-TESTS="test_planner test_errors test_float test_reachability test_simulate test_general_planner"
+# Every suite that links ffplan::verify (declared VERIFY in tests/CMakeLists.txt).
+TESTS=$(sed -n 's/^ *ffplan_add_test(\([a-z_0-9]*\) VERIFY.*/\1/p' tests/CMakeLists.txt | tr '\n' ' ')
+test -n "$TESTS"
 cmake --build "$BUILD" -j "$JOBS" --target $TESTS
 # The suites must use the SUNDIALS 7 headers and library, not Debian's 6.4.1 (also in the default include path).
 test "$(printf '#include <sundials/sundials_config.h>\nSUNDIALS_VERSION_MAJOR\n' | ${CXX:-c++} -E -P -isystem "$PREFIX/include" -x c++ - | tail -n 1)" = 7
 for t in $TESTS; do
-  if ldd "$BUILD/tests/$t" | grep -q 'libsundials_cvode'; then echo "FAILED: $t links Debian's SUNDIALS 6" >&2; exit 1; fi
-  ldd "$BUILD/tests/$t" | grep -q 'libsundials4py_core' || { echo "FAILED: $t does not link SUNDIALS 7" >&2; exit 1; }
+  libs=$(ldd "$BUILD/tests/$t")
+  case "$libs" in *libsundials_cvode*) echo "FAILED: $t links Debian's SUNDIALS 6" >&2; exit 1 ;; esac
+  case "$libs" in *libsundials4py_core*) ;; *) echo "FAILED: $t does not link SUNDIALS 7" >&2; exit 1 ;; esac
 done
 echo "SUNDIALS $VERSION (sundials4py wheel): headers and library in use"
 cd "$BUILD" && ctest --output-on-failure -j "$JOBS" -R "^($(echo $TESTS | tr ' ' '|'))\$"
