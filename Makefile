@@ -11,8 +11,6 @@ APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ pytho
   clang-14 libclang-rt-14-dev
 # make firmware (bare-metal Cortex-M4F images run under QEMU; firmware/run_firmware.sh).
 APT_PACKAGES += gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
-# make lint.
-APT_PACKAGES += clang-tidy-14 cppcheck
 PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy
 # Test-only, optional: the Pinocchio cross-check is skipped where it cannot be installed.
 PIP_OPTIONAL := pin
@@ -123,7 +121,14 @@ firmware: deps
 
 # Static analysis of include/ffplan: clang-tidy (.clang-tidy) and cppcheck through lint/ffplan_lint.cpp (every entry
 # point instantiated for float and double); known findings and suppressions are listed with reasons in lint/.
+# Its tools are installed here, not by deps (make test does not need them).
+LINT_APT := clang-tidy-14 cppcheck
 lint: deps
+	@missing=""; for p in $(LINT_APT); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
 	python3 lint/run_lint.py
 
 # The verify target and its suites against SUNDIALS 7 (Debian 12 has 6.4.1): from the sundials4py wheel on PyPI
