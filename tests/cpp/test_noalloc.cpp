@@ -185,9 +185,7 @@ bool make_fixture() {
     // Offset mount: the middle of the widest reachable interval and its b4 (inputs only; nothing is compared).
     const auto R = reachable_attitudes_general(f.offset, f.th_in, f.th_fin(1), f.th_fin(2));
     if (!R || R.value.n < 1) return false;
-    int best = 0;
-    for (int i = 1; i < R.value.n; ++i)
-      if (R.value.ok[i].hi - R.value.ok[i].lo > R.value.ok[best].hi - R.value.ok[best].lo) best = i;
+    const int best = R.value.widest();
     f.off_fin = Vector3<S>((R.value.ok[best].lo + R.value.ok[best].hi) / 2, f.th_fin(1), f.th_fin(2));
     f.off_b4 = R.value.ok[best].b4_mid;
     const auto g = plan_general(f.offset, f.th_in, f.off_fin, S(10), f.off_b4);
@@ -243,6 +241,18 @@ std::vector<Case> cases() {
                 std::isfinite(angular_momentum(f.cm, f.th_in, Vector3<S>(S(0.1), S(0.2), S(0.3)))) &&
                 std::isfinite(spacecraft_rate(f.cm, Vector2<S>(S(0.3), S(0.2)), Vector2<S>(S(0.1), S(-0.2))));
        }},
+      {"reduced_inertia_with_derivatives + spacecraft_rate_absolute", [] {
+         const InertiaConstants<S> k = inertia_constants(f.cm);
+         return reduced_inertia_with_derivatives(k, Vector2<S>(S(0.3), S(0.2))).H.allFinite() &&
+                std::isfinite(spacecraft_rate_absolute(k, f.th_in, S(0.1), S(0.2)));
+       }},
+      {"body_points + body_positions", [] {
+         return body_positions(f.cm, f.th_in).c2.allFinite() &&
+                body_points(f.cm, f.th_in, Vector2<S>(S(0), S(0))).c1.allFinite();
+       }},
+      {"check_angles + check_rates + check_accelerations", [] {
+         return check_angles(f.th_in).ok() && check_rates(f.th_in).ok() && check_accelerations(f.th_in).ok();
+       }},
       {"error table: to_string, describe, category", [] {
          return to_string(ErrorCode::HOutOfRange)[0] != '\0' && describe(ErrorCode::HOutOfRange)[0] != '\0' &&
                 category(ErrorCode::HOutOfRange) == ErrorCategory::Infeasible;
@@ -251,6 +261,11 @@ std::vector<Case> cases() {
       {"transform_forward + transform_inverse", [] {
          const auto a = transform_forward(f.cm, f.th_in);
          return a.ok() && transform_inverse(f.cm, a.value(0), a.value(1), a.value(2), branch_of(f.th_in)).ok();
+       }},
+      {"cm_coefficients + cm_forward + cm_h + cm_inverse", [] {
+         const auto a = cm_coefficients(f.cm);
+         const Vector3<S> x = cm_forward(a.value, f.th_in);
+         return a.ok() && std::isfinite(cm_h(a.value, x(1))) && cm_inverse(a.value, x(0), x(1), x(2), branch_of(f.th_in)).ok();
        }},
       // --- CM-mount planning and evaluation (Eqs. 17, 28-31) ---
       {"plan (quartic, b4 = 1)", [] { return plan(f.cm, f.th_in, f.th_fin, S(10), S(1)).ok(); }},
@@ -281,6 +296,11 @@ std::vector<Case> cases() {
       // --- CM-mount reachability (Eqs. 32-33) ---
       {"b4_interval", [] { return !b4_interval(f.cm, f.th_in, f.th_fin).value.empty; }},
       {"b4_interval (paper bounds)", [] { return !b4_interval(f.cm, f.th_in, f.th_fin, B4Bounds<S>::paper()).value.empty; }},
+      {"affine_h + single_segment_bound", [] {
+         return affine_h(f.cm, f.th_in, f.th_fin(1), f.th_fin(2)).ok() &&
+                !single_segment_bound(f.cm, f.th_in, f.th_fin(1), f.th_fin(2)).value.empty;
+       }},
+      {"affine_h_n (degree 11)", [] { return affine_h_n(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), 8).ok(); }},
       {"reachable_attitudes", [] { return !reachable_attitudes(f.cm, f.th_in, f.th_fin(1), f.th_fin(2)).value.empty; }},
       {"reachable_attitudes (b4 unbounded)", [] {
          return !reachable_attitudes(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), B4Bounds<S>::unbounded()).value.empty;
