@@ -57,6 +57,7 @@ if(TARGET ffplan::verify)
   ffplan_add_test(test_general_planner VERIFY SOURCES cpp/test_general_planner.cpp)
   ffplan_add_test(test_adversarial VERIFY SOURCES cpp/test_adversarial.cpp)
   ffplan_add_test(test_front_door VERIFY SOURCES cpp/test_front_door.cpp)
+  ffplan_add_test(test_limits VERIFY SOURCES cpp/test_limits.cpp)
 endif()
 
 # A translation unit without exceptions or RTTI that uses the whole core (its own main).

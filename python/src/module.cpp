@@ -2,6 +2,7 @@
 // convert numpy arrays to fixed-size Eigen vectors and back (convert.hpp), loop over rows (vectorised
 // calls) and turn core Status codes into Python exceptions. Radians and seconds throughout.
 #include "convert.hpp"
+#include "bind_limits.hpp"
 
 namespace ffplan_py {
 void bind_params(py::module_& m);
@@ -71,5 +72,6 @@ PYBIND11_MODULE(_core, m) {
   bind_verify(m);
   bind_reachability(m);
   bind_simulate(m);
+  bind_limits(m);
 }
 
