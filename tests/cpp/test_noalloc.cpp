@@ -158,6 +158,10 @@ struct Fixture {
   GeneralCoefficients<S> gc{};
   Vector3<S> uvw[kGeneralKnots];
   Vector3<S> track_out[kGeneralKnots];
+  Limits<S> lim{}, lim_range{};  // joint bounds (|tau| <= 1 N m, |q_dot| <= 0.5 rad/s), and with joint ranges
+  ToppWorkspace<S> ws{};         // the time-optimal passes' storage (about 110 kB: static, as the header asks)
+  RetimedPlan<Plan<S>> rp{};
+  RetimedPlan<GeneralPlan<S>> rg{};
 };
 
 template <class S>
@@ -180,6 +184,12 @@ bool make_fixture() {
   const auto p = plan(f.cm, f.th_in, f.th_fin, S(10), S(1));
   if (!p) return false;
   f.plan = p.value;
+  f.lim.tau_max << S(1), S(1);
+  f.lim.q_dot_max << S(0.5), S(0.5);
+  f.lim_range = f.lim;
+  f.lim_range.q_lo << S(-10), S(-10);
+  f.lim_range.q_hi << S(10), S(10);
+  if (!retime_time_optimal(f.plan, f.lim, f.ws, f.rp)) return false;
   f.gc = general_coefficients(f.offset).value;
   if constexpr (sizeof(S) >= sizeof(double)) {
     // Offset mount: the middle of the widest reachable interval and its b4 (inputs only; nothing is compared).
@@ -305,6 +315,19 @@ std::vector<Case> cases() {
       {"reachable_attitudes (b4 unbounded)", [] {
          return !reachable_attitudes(f.cm, f.th_in, f.th_fin(1), f.th_fin(2), B4Bounds<S>::unbounded()).value.empty;
        }},
+      // --- limits and re-timing (limits.hpp, time_optimal.hpp) ---
+      {"Limits::validate + check_joint_ranges", [] {
+         return f.lim_range.validate().ok() && check_joint_ranges(f.plan, f.lim_range).ok();
+       }},
+      {"minimum_duration", [] { return minimum_duration(f.plan, f.lim).ok(); }},
+      {"retime_quintic", [] { return retime_quintic(f.plan, f.lim, fx<S>().rp).ok(); }},
+      {"retime_time_optimal (1001 knots)", [] { return retime_time_optimal(f.plan, f.lim, fx<S>().ws, fx<S>().rp).ok(); }},
+      {"retime_smooth", [] { return retime_smooth(f.plan, f.lim, fx<S>().ws, fx<S>().rp, S(0)).ok(); }},
+      {"evaluate(RetimedPlan) + law_at + time_at", [] {
+         const auto& r = fx<S>().rp;
+         return evaluate(r, r.T / S(3)).ok() && law_at(r.law, r.T / S(2)).s_t > S(0) &&
+                time_at(r.law, S(0.5)) > S(0);
+       }},
       // --- general mount point: transform, inverse, continuation ---
       {"general_coefficients", [] { return general_coefficients(f.offset).ok(); }},
       {"general_forward + transform_forward_general", [] {
@@ -367,6 +390,10 @@ std::vector<Case> double_cases() {
       {"b4_interval_general", [] { return !b4_interval_general(f.offset, f.th_in, f.off_fin).value.empty; }},
       {"reachable_attitudes_general", [] {
          return reachable_attitudes_general(f.offset, f.th_in, f.th_fin(1), f.th_fin(2)).value.n >= 1;
+       }},
+      {"minimum_duration (general plan)", [] { return minimum_duration(f.gplan, f.lim).ok(); }},
+      {"retime_time_optimal (general plan, 501 knots)", [] {
+         return retime_time_optimal(f.gplan, f.lim, fx<S>().ws, fx<S>().rg, 501).ok();
        }},
       // --- the front door: plan(Model, PlanRequest, PlanReport*) and AnyPlan ---
       {"front door: CM, given b4 + evaluate(AnyPlan)", [] {
