@@ -41,6 +41,14 @@ int use_all() {
                        general_forward(c.value, a)};
   Vector3<S> out[4];
   ok += general_track_path(c.value, uvw, 4, a, out).ok();
+  static Limits<S> lim;  // limits and re-timing (static: the workspace and laws are large)
+  static ToppWorkspace<S> ws;
+  static RetimedPlan<Plan<S>> rp;
+  lim.tau_max << S(1), S(1);
+  lim.q_dot_max << S(0.5), S(0.5);
+  ok += lim.validate().ok() + check_joint_ranges(r.value, lim).ok() + minimum_duration(r.value, lim).ok();
+  ok += retime_quintic(r.value, lim, rp).ok() + retime_time_optimal(r.value, lim, ws, rp).ok();
+  ok += retime_smooth(r.value, lim, ws, rp, S(0)).ok() + evaluate(rp, S(1)).ok() + (time_at(rp.law, S(0.5)) > S(0));
   if constexpr (sizeof(S) >= sizeof(double)) {  // double only: the general planners, the degree-n LP, the front door
     ok += max_margin_shape(p, a, b, 9).ok() + reachable_attitudes_degree(p, a, b(1), b(2), 7).ok();
     const auto g = plan_general(q, a, b, S(10), S(0));
