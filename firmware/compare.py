@@ -8,7 +8,9 @@ Tolerances (|fw - ref| <= abs_tol + rel_tol * |ref|):
   float image:  angles and h (theta, h, h_min, h_max, margin, reach ends, bounds): 1e-4 rad (1e-4 for h);
                 rates (theta0_dot, q_dot): 1e-4 rad/s; torques: 1e-4 N m + 1e-3 relative;
                 alpha: 1e-6 relative (single roundings of Table 1 arithmetic);
-                b0..b4 (powers of w, ill-conditioned: b0 ~ 39 is a sum of terms ~ 1e2): 1e-4 relative.
+                b0..b4 (powers of w, ill-conditioned: b0 ~ 39 is a sum of terms ~ 1e2): 1e-4 relative;
+                min_T, topt_T (durations under joint limits, s): 1e-4 relative (test_limits' float tolerance);
+                min_T_bound, topt_T_bound (which bound sets them, an index): exact.
                 Not compared for float: reach_lo_b4, reach_hi_b4 (a b4 that reaches each end: the feasible b4
                 window shrinks to a point there like the square root of the distance to the end, and the core takes
                 its midpoint 1e-7 of the interval width inside, so in float it is set by rounding; measured 7 %
@@ -41,7 +43,7 @@ def parse(path):
 
 def tolerance(key, is_float):
     if not is_float:
-        return 1e-12, 1e-12
+        return (0.0, 0.0) if key.endswith("_bound") else (1e-12, 1e-12)
     name = key.split()[-1]
     if name.startswith("alpha"):
         return 0.0, 1e-6
@@ -49,6 +51,10 @@ def tolerance(key, is_float):
         return 0.0, 1e-4
     if name in ("reach_lo_b4", "reach_hi_b4"):
         return None
+    if name in ("min_T", "topt_T"):
+        return 0.0, 1e-4
+    if name.endswith("_bound"):
+        return 0.0, 0.0
     if name.startswith("tau"):
         return 1e-4, 1e-3
     return 1e-4, 0.0  # angles (rad), h, margin, rates (rad/s), interval ends and bounds (rad)

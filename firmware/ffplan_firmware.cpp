@@ -1,6 +1,7 @@
 // Bare-metal demonstration of the ffplan core (issue 14): plans the paper's Section IV example (Table 1, T = 10 s,
 // (10, 40, 45) deg to (-45, 60, 70) deg, b4 = 1), evaluates it at t = 0, 2.5, 5, 7.5, 10 s and computes the exact
-// reachable interval of theta_0_fin (reachable_attitudes, b4 in the paper's [-100, 100]).
+// reachable interval of theta_0_fin (reachable_attitudes, b4 in the paper's [-100, 100]), and, under joint limits
+// (|tau| <= 1 N m, |q_dot| <= 0.5 rad/s), the shortest quintic duration and the time-optimal (TOPP-RA) duration.
 //
 // One source, two builds:
 //  - ARM (Cortex-M4F, freestanding, no printf, no heap): output by ARM semihosting SYS_WRITE0, exit by SYS_EXIT;
@@ -213,6 +214,24 @@ int main() {
   put_value("reach_hi_b4", re.value.at_hi.b4);
   put_value("bound_lo", re.value.bound_lo);
   put_value("bound_hi", re.value.bound_hi);
+
+  // Joint limits (|tau_j| <= 1 N m, |q_dot_j| <= 0.5 rad/s): the shortest quintic timing of this path
+  // (minimum_duration) and the time-optimal law (TOPP-RA on 1001 knots; its workspace and law are static).
+  Limits<Scalar> lim;
+  lim.tau_max << Scalar(1), Scalar(1);
+  lim.q_dot_max << Scalar(0.5), Scalar(0.5);
+  const auto md = minimum_duration(pl, lim);
+  put_text("minimum_duration: ", md.message());
+  if (!md) fw_exit(0);
+  put_value("min_T", md.value.T);
+  put_value("min_T_bound", Scalar(2 * int(md.value.active.kind) + md.value.active.joint));
+  static ToppWorkspace<Scalar> ws;
+  static RetimedPlan<Plan<Scalar>> rp;
+  const Status st = retime_time_optimal(pl, lim, ws, rp);
+  put_text("retime_time_optimal: ", st.message);
+  if (!st) fw_exit(0);
+  put_value("topt_T", rp.T);
+  put_value("topt_T_bound", Scalar(2 * int(rp.law.limiting.kind) + rp.law.limiting.joint));
 #if defined(__arm__)
   {
     Line l;

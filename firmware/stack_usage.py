@@ -19,7 +19,7 @@ from collections import defaultdict
 
 def parse_ci(paths):
     frames, labels, edges, qualifiers = {}, {}, defaultdict(set), {}
-    node_re = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
+    node_re = re.compile(r'node: \{ title: "([^"]+)" label: "((?:[^"\\]|\\.)*)"')
     edge_re = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
     for path in paths:
         with open(path) as f:
@@ -157,7 +157,7 @@ def main():
                 f = 0
         mult = 1
         kids = callees(n)
-        if n in kids or any(k != n and pretty(k) == pretty(n) for k in kids):
+        if n in kids:
             d = recursion_depth(n)
             if d is None:
                 problems.append(f"UNBOUNDED: {pretty(n)} is recursive and no --recursion bound was given")
@@ -167,7 +167,7 @@ def main():
             problems.append(f"UNBOUNDED: {pretty(n)} makes an indirect call (blx)")
         worst, path = 0, []
         for k in kids:
-            if k == n or pretty(k) == pretty(n):
+            if k == n:
                 continue
             if k in onstack:
                 problems.append(f"UNBOUNDED: call cycle through {pretty(n)} -> {pretty(k)}")
