@@ -11,7 +11,7 @@ APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ pytho
   clang-14 libclang-rt-14-dev
 # make firmware (bare-metal Cortex-M4F images run under QEMU; firmware/run_firmware.sh).
 APT_PACKAGES += gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
-PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy
+PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy tqdm pyyaml
 # Test-only, optional: the Pinocchio and toppra cross-checks are skipped where they cannot be installed.
 PIP_OPTIONAL := pin toppra
 
