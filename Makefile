@@ -11,7 +11,7 @@ APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ pytho
   clang-14 libclang-rt-14-dev
 # make firmware (bare-metal Cortex-M4F images run under QEMU; firmware/run_firmware.sh).
 APT_PACKAGES += gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
-PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy tqdm pyyaml
+PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy tqdm pyyaml distributed pandas pyarrow
 # Test-only, optional: the Pinocchio and toppra cross-checks are skipped where they cannot be installed.
 PIP_OPTIONAL := pin toppra
 
@@ -146,6 +146,7 @@ bench: deps venv
 	./$(BENCH_BUILD)/bench/bench_plan_distribution
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 	$(PY) bench/bench_limits.py
+	$(PY) bench/bench_campaign.py
 
 clean:
 	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out $(DIST_BUILD) dist $(BUILD)-docs build-firmware build-sundials7 build-sundials7-prefix
