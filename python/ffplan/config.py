@@ -5,10 +5,17 @@ Layout (see ``ffplan config-example``)::
     [params]  m = [..3], I = [..3], l = [..3], r = [..3]     # SI units
     [start]   theta_deg = [theta0, theta1, theta2]           # degrees
     [goal]    theta_deg = [..3]
-    [timing]  T_s = 10.0                                     # seconds
+    [timing]  T_s = 10.0                                     # seconds (optional with [limits]: the shortest T)
+              duration = "minimum"                           # optional, with [limits]: the same as omitting T_s
+              law = "quintic"                                # optional: "quintic", "time_optimal" or "smooth"
     [shape]   b4 = 1.0                                       # optional (default 1.0)
     [planner] method = "auto"                                # optional: "auto", "analytic" or "numeric"
               min_margin = 0.0                               # optional: refuse plans with min(1 - |h|) below it
+    [limits]  tau_max_Nm = [1, 1]                            # optional section: joint torque bounds, N m
+              q_dot_max_deg_s = [28.6, 28.6]                 # joint-rate bounds (required with [limits])
+              q_ddot_max_deg_s2 = [60, 60]                   # optional joint-acceleration bounds
+              q1_range_deg = [-180, 180]                     # optional ranges of q1 = theta1 - theta0,
+              q2_range_deg = [-90, 90]                       #   q2 = theta2 - theta1 (relative angles)
 
 [params] r[0] is the mount point r0 (spacecraft CM to joint 1): 0 is the paper's CM mount, r0 > 0 plans
 with the general transform (and, with method "auto", the numeric planner where the analytic one refuses).
@@ -28,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._core import FfplanError, SystemParams
+from ._core import FfplanError, Limits, SystemParams
 
 __all__ = ["ConfigError", "Maneuver", "load_config", "parse_config", "example_config_text", "paper_example"]
 
@@ -36,13 +43,26 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "params": {"m": "vec3", "I": "vec3", "l": "vec3", "r": "vec3"},
     "start": {"theta_deg": "vec3"},
     "goal": {"theta_deg": "vec3"},
-    "timing": {"T_s": "number"},
+    "timing": {"T_s": "number", "duration": "duration", "law": "law"},
     "shape": {"b4": "number"},
     "planner": {"method": "method", "min_margin": "number"},
+    "limits": {"tau_max_Nm": "pair", "q_dot_max_deg_s": "pair", "q_ddot_max_deg_s2": "pair", "q1_range_deg": "pair",
+               "q2_range_deg": "pair"},
 }
-_OPTIONAL_SECTIONS = {"shape", "planner"}
-_DEFAULTS = {("shape", "b4"): 1.0, ("planner", "method"): "auto", ("planner", "min_margin"): 0.0}
+_OPTIONAL_SECTIONS = {"shape", "planner", "limits"}
+_DEFAULTS = {("shape", "b4"): 1.0, ("planner", "method"): "auto", ("planner", "min_margin"): 0.0,
+             ("timing", "law"): "quintic"}
+#: keys that may be absent (checked together after parsing)
+_OPTIONAL_KEYS = {("timing", "T_s"), ("timing", "duration"), ("limits", "tau_max_Nm"), ("limits", "q_dot_max_deg_s"),
+                  ("limits", "q_ddot_max_deg_s2"), ("limits", "q1_range_deg"), ("limits", "q2_range_deg")}
 METHODS = ("auto", "analytic", "numeric")
+#: [timing] law: the quintic of Eq. 17a, or a re-timing of its path under [limits] (ffplan.retime)
+LAWS = ("quintic", "time_optimal", "smooth")
+DURATIONS = ("minimum",)
+#: [limits] key -> (ffplan.Limits argument, factor from the file's unit to SI)
+_LIMIT_KEYS = {"tau_max_Nm": ("tau_max", 1.0), "q_dot_max_deg_s": ("q_dot_max", math.pi / 180),
+               "q_ddot_max_deg_s2": ("q_ddot_max", math.pi / 180), "q1_range_deg": ("q_range", math.pi / 180),
+               "q2_range_deg": ("q_range", math.pi / 180)}
 
 
 class ConfigError(ValueError):
@@ -64,11 +84,14 @@ class Maneuver:
     params: SystemParams
     theta_in: np.ndarray
     theta_fin: np.ndarray
-    T: float
+    T: float | None  # None: the shortest duration within the limits
     b4: float
     source: str = "<built-in>"
     method: str = "auto"
     min_margin: float = 0.0
+    #: the [limits] table as an ffplan.Limits (None: no limits) and the [timing] law
+    limits: Limits | None = None
+    law: str = "quintic"
     #: the file's values by (section, key), as written (degrees), for error messages
     values: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -111,6 +134,63 @@ def _method(x, where: str) -> str:
     if not isinstance(x, str) or x not in METHODS:
         raise ConfigError(f"{where} must be one of {', '.join(repr(m) for m in METHODS)}, got {_fmt(x)}")
     return x
+
+
+def _choice(choices):
+    def parse(x, where: str) -> str:
+        if not isinstance(x, str) or x not in choices:
+            raise ConfigError(f"{where} must be {'one of ' if len(choices) > 1 else ''}"
+                              f"{', '.join(repr(c) for c in choices)}, got {_fmt(x)}")
+        return x
+
+    return parse
+
+
+def _pair(x, where: str) -> list[float]:
+    if not isinstance(x, list):
+        raise ConfigError(f"{where} must be an array of 2 numbers (joint 1, joint 2 or low, high), got {_fmt(x)}")
+    if len(x) != 2:
+        raise ConfigError(f"{where} must have 2 entries, got {len(x)}")
+    return [_number(v, f"{where}[{i}]") for i, v in enumerate(x)]
+
+
+def _limits_args(values: dict) -> dict:
+    """ffplan.Limits keyword arguments (SI) of [limits] values (file key -> the file's numbers, or absent)."""
+    v = {k: values.get(k) for k in _LIMIT_KEYS}
+    si = {k: None if x is None else [f * y for y in x] for k, x in v.items() for f in [_LIMIT_KEYS[k][1]]}
+    rng = None if si["q1_range_deg"] is None and si["q2_range_deg"] is None else (si["q1_range_deg"], si["q2_range_deg"])
+    return {"tau_max": si["tau_max_Nm"], "q_dot_max": si["q_dot_max_deg_s"], "q_ddot_max": si["q_ddot_max_deg_s2"],
+            "q_range": rng}
+
+
+#: values the core's Limits accepts for every key, to try one key of the file at a time
+_LIMIT_PROBE = {"tau_max_Nm": [1.0, 1.0], "q_dot_max_deg_s": [1.0, 1.0]}
+
+
+def _make_limits(vals: dict, pre: str) -> Limits:
+    """The core's Limits of the file's [limits] values; a refusal names the key (and entry) with its value."""
+    given = {k: vals[("limits", k)] for k in _LIMIT_KEYS if ("limits", k) in vals}
+    try:
+        return Limits(**_limits_args(given))
+    except FfplanError as whole:
+        for key in _LIMIT_KEYS:  # the core checks; find the key (and the entry) it refuses, one at a time
+            value = given.get(key)
+            if value is None:
+                continue
+            tries = [(f"[limits] {key} = {_fmt_list(value)}", value)]
+            if not key.endswith("_range_deg"):  # bounds are checked per joint, ranges as a (low, high) pair
+                tries = [(f"[limits] {key}[{i}] = {value[i]:g}", [value[i] if j == i else 1.0 for j in range(2)])
+                         for i in range(2)]
+            for where, v in tries:
+                try:
+                    Limits(**_limits_args({**_LIMIT_PROBE, key: v}))
+                except FfplanError as e:
+                    raise ConfigError(f"{pre}{where}: {e}", str(e.code)) from None
+        raise ConfigError(f"{pre}[limits]: {whole}", str(whole.code)) from None
+
+
+def _fmt_list(x) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in x) + "]"
 
 
 def _vec3(x, where: str) -> list[float]:
@@ -228,9 +308,12 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
                 if (sec, key) in _DEFAULTS:
                     vals[(sec, key)] = _DEFAULTS[(sec, key)]
                     continue
+                if (sec, key) in _OPTIONAL_KEYS:
+                    continue
                 raise ConfigError(f"{pre}missing {where}")
             try:
-                parse = {"vec3": _vec3, "number": _number, "method": _method}[kind]
+                parse = {"vec3": _vec3, "number": _number, "method": _method, "pair": _pair,
+                         "duration": _choice(DURATIONS), "law": _choice(LAWS)}[kind]
                 vals[(sec, key)] = parse(table[key], where)
             except ConfigError as e:
                 raise ConfigError(pre + str(e)) from None
@@ -244,8 +327,30 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
     except FfplanError as e:  # the core's range check names the field ("m1") and the file has its value
         where = describe_field(vals, e.field)
         raise ConfigError(f"{pre}{where or '[params]'}: {e}", str(e.code)) from None
-    T = vals[("timing", "T_s")]
-    if not T > 0:
+    limits, T, law = None, vals.get(("timing", "T_s")), vals[("timing", "law")]
+    if "limits" in data:
+        for key in ("tau_max_Nm", "q_dot_max_deg_s"):
+            if ("limits", key) not in vals:
+                raise ConfigError(f"{pre}missing [limits] {key} (torque and rate bounds are both required with "
+                                  "[limits])")
+        limits = _make_limits(vals, pre)
+    if ("timing", "duration") in vals and T is not None:
+        raise ConfigError(f"{pre}[timing] T_s = {T:g} and duration = \"minimum\" disagree: give one of them")
+    if limits is None:
+        if ("timing", "duration") in vals:
+            raise ConfigError(f"{pre}[timing] duration = \"minimum\" needs a [limits] section (the shortest T within "
+                              "which bounds?)")
+        if law != "quintic":
+            raise ConfigError(f"{pre}[timing] law = {law!r} needs a [limits] section (it re-times the path under them)")
+        if T is None:
+            raise ConfigError(f"{pre}missing [timing] T_s (or a [limits] section and duration = \"minimum\")")
+    elif law != "quintic" and T is not None:
+        raise ConfigError(f"{pre}[timing] T_s = {T:g} does not apply to law = {law!r}: that law's duration is the "
+                          "shortest within [limits]; remove T_s or use law = \"quintic\"")
+    if law != "quintic" and p["r"][0] != 0:
+        raise ConfigError(f"{pre}[timing] law = {law!r} needs [params] r[0] = 0 (re-timing takes CM-mount plans), got "
+                          f"r[0] = {p['r'][0]:g}; use law = \"quintic\"")
+    if T is not None and not T > 0:
         raise ConfigError(f"{pre}[timing] T_s must be > 0 s, got {T:g}")
     min_margin = vals[("planner", "min_margin")]
     if not 0 <= min_margin < 1:
@@ -254,11 +359,13 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
         params=params,
         theta_in=np.deg2rad(vals[("start", "theta_deg")]),
         theta_fin=np.deg2rad(vals[("goal", "theta_deg")]),
-        T=float(T),
+        T=None if T is None else float(T),
         b4=float(vals[("shape", "b4")]),
         source=source,
         method=str(vals[("planner", "method")]),
         min_margin=float(min_margin),
+        limits=limits,
+        law=str(law),
         values=vals,
     )
 
@@ -292,6 +399,7 @@ def load_config(path: str | Path) -> Maneuver:
 EXAMPLES = {
     "paper_example": "the paper's Section IV example (Table 1, arm on the spacecraft CM, r0 = 0)",
     "offset_mount": "the same maneuver with the arm mounted r0 = 0.5 m from the spacecraft CM",
+    "limits_example": "the paper's path under torque, rate and joint-range limits, in the shortest time",
 }
 
 

@@ -98,8 +98,11 @@ def _deg(x):
 
 def _plan_label(params, plan) -> str:
     """How the plan was made, for titles: b4 (analytic) or 'numeric planner'; the mount point when r0 > 0."""
-    b4 = getattr(plan, "b4", None)
+    law = getattr(plan, "method", None) if hasattr(plan, "base") else None  # a RetimedPlan: its path's label
+    b4 = getattr(getattr(plan, "base", plan), "b4", None)
     what = "numeric planner" if b4 is None else r"$b_4$" + f" = {b4:g}"
+    if law is not None:
+        what += f", {law.replace('_', '-')} timing"
     if params.r[0] > 0:
         what += f", mount r0 = {params.r[0]:g} m"
     return what
@@ -177,19 +180,39 @@ def fig3_angles(traj, plan):
     return fig
 
 
-def fig4_rates(traj, plan):
+def _bound_lines(ax, bound, color, label):
+    """A bound +-bound as dashed horizontal lines (one legend entry)."""
+    ax.axhline(bound, color=color, lw=1.1, ls=(0, (5, 3)), alpha=0.85, label=label)
+    ax.axhline(-bound, color=color, lw=1.1, ls=(0, (5, 3)), alpha=0.85)
+
+
+def fig4_rates(traj, plan, limits=None):
     fig, ax = _time_axes("Fig. 4 (reproduced): joint rates and spacecraft rate", "rate (deg/s)", plan.T)
     ax.plot(traj.t, _deg(traj.q_dot[:, 0]), color=_C_L1, lw=2, label=r"$\dot q_1$ (joint 1)")
     ax.plot(traj.t, _deg(traj.q_dot[:, 1]), color=_C_L2, lw=2, label=r"$\dot q_2$ (joint 2)")
+    if limits is not None:
+        b = [_deg(x) for x in limits.q_dot_max]
+        if b[0] == b[1]:
+            _bound_lines(ax, b[0], "k", r"$|\dot q_j| \leq$" + f" {b[0]:.4g} deg/s ([limits])")
+        else:
+            for j, c in ((0, _C_L1), (1, _C_L2)):
+                _bound_lines(ax, b[j], c, r"$|\dot q_" + f"{j + 1}" + r"| \leq$" + f" {b[j]:.4g} deg/s ([limits])")
+        top = max(max(b), np.max(np.abs(_deg(traj.q_dot))), np.max(np.abs(_deg(traj.theta_dot[:, 0]))))
+        ax.set_ylim(-1.35 * top, 1.35 * top)
     ax.plot(traj.t, _deg(traj.theta_dot[:, 0]), color=_C_SC, lw=2, ls="--", label=r"$\dot\theta_0$ (spacecraft)")
     ax.legend(loc="best", fontsize=9)
     fig.tight_layout()
     return fig
 
 
-def _fig_torque(traj, plan, j, title, color, label):
+def _fig_torque(traj, plan, j, title, color, label, limits=None):
     fig, ax = _time_axes(title, "torque (N m)", plan.T)
     ax.plot(traj.t, traj.tau[:, j], color=color, lw=2, label=label)
+    if limits is not None:
+        b = limits.tau_max[j]
+        _bound_lines(ax, b, "k", r"$|\tau_" + f"{j + 1}" + r"| \leq$" + f" {b:.4g} N m ([limits])")
+        top = max(b, np.max(np.abs(traj.tau[:, j])))
+        ax.set_ylim(-1.35 * top, 1.35 * top)
     k = int(np.argmax(np.abs(traj.tau[:, j])))
     ax.plot(traj.t[k], traj.tau[k, j], "o", color=color, ms=5)
     ax.annotate(f"peak {abs(traj.tau[k, j]):.3f} N m", (traj.t[k], traj.tau[k, j]), textcoords="offset points",
@@ -199,14 +222,14 @@ def _fig_torque(traj, plan, j, title, color, label):
     return fig
 
 
-def fig5_tau2(traj, plan):
+def fig5_tau2(traj, plan, limits=None):
     return _fig_torque(traj, plan, 1, "Fig. 5 (reproduced): torque applied on the manipulator forearm", _C_L2,
-                       r"$\tau_2$ (joint 2, forearm), Eq. 1")
+                       r"$\tau_2$ (joint 2, forearm), Eq. 1", limits)
 
 
-def fig6_tau1(traj, plan):
+def fig6_tau1(traj, plan, limits=None):
     return _fig_torque(traj, plan, 0, "Fig. 6 (reproduced): torque applied on the manipulator upper arm", _C_L1,
-                       r"$\tau_1$ (joint 1, upper arm), Eq. 1")
+                       r"$\tau_1$ (joint 1, upper arm), Eq. 1", limits)
 
 
 def write_gif(params, traj, plan, path, frames=48, fps=12, dpi=80, on_frame=None):
@@ -247,14 +270,15 @@ def write_gif(params, traj, plan, path, frames=48, fps=12, dpi=80, on_frame=None
     plt.close(fig)
 
 
-def figure_makers(params, plan, traj) -> dict:
-    """File name -> a function drawing that figure (Figs. 2-6), for writing them one at a time."""
+def figure_makers(params, plan, traj, limits=None) -> dict:
+    """File name -> a function drawing that figure (Figs. 2-6), for writing them one at a time; with limits (an
+    ffplan.Limits) the rate and torque bounds are drawn as dashed lines on Figs. 4-6."""
     return {
         "fig2_motion.png": lambda: fig2_motion(params, traj, plan),
         "fig3_angles.png": lambda: fig3_angles(traj, plan),
-        "fig4_rates.png": lambda: fig4_rates(traj, plan),
-        "fig5_tau2_forearm.png": lambda: fig5_tau2(traj, plan),
-        "fig6_tau1_upper_arm.png": lambda: fig6_tau1(traj, plan),
+        "fig4_rates.png": lambda: fig4_rates(traj, plan, limits),
+        "fig5_tau2_forearm.png": lambda: fig5_tau2(traj, plan, limits),
+        "fig6_tau1_upper_arm.png": lambda: fig6_tau1(traj, plan, limits),
     }
 
 

@@ -27,6 +27,8 @@ shipped maneuver files (ffplan config-example NAME > NAME.toml):
   offset_mount.toml    the same maneuver with the arm mounted r0 = 0.5 m from the spacecraft CM: the
                        general transform (w = arg Z); the analytic planner refuses this goal and the
                        numeric planner makes the plan ([planner] method = "auto")
+  limits_example.toml  the paper's path under [limits] (torque, rate, q1 range) in the shortest quintic time;
+                       [timing] law = "time_optimal" or "smooth" re-times the path instead
 figures need matplotlib and pillow: pip install 'ffplan[plot]' (or pass --no-figures)
 exit codes: 0 ok; 1 a numerical failure or an output that cannot be written; 2 bad usage, option or value
             (in a file or an option); 3 the goal cannot be planned (infeasible); 130 interrupted

@@ -64,13 +64,19 @@ def core_failure(m: Maneuver | None, e: _core.FfplanError, doing: str = "plannin
 
 
 def plan_maneuver(m: Maneuver):
-    """The plan of a maneuver (the core's front door: method auto / analytic / numeric); Fail on refusal."""
+    """The plan of a maneuver (the core's front door: method auto / analytic / numeric; with [limits] and no T the
+    shortest quintic within them, with T a check of T against them); Fail on refusal."""
+    kw = {"min_margin": m.min_margin, "limits": m.limits}
     try:
         if m.method == "numeric":
-            return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, method="numeric", min_margin=m.min_margin)
-        return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, m.b4, method=m.method, min_margin=m.min_margin)
+            return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, method="numeric", **kw)
+        return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, m.b4, method=m.method, **kw)
     except _core.FfplanError as e:
-        raise core_failure(m, e) from None
+        f = core_failure(m, e)
+        if m.T is None and f.error_code == "JointRangeViolated":  # the front door checked the path timed at 10 s
+            f = Fail(f"{f}; times are those of the path planned at T = 10 s (joint ranges do not depend on the "
+                     "timing)", f.exit_code, error_code=f.error_code, category=f.category)
+        raise f from None
 
 
 def maneuver(args) -> tuple[Maneuver, str]:

@@ -13,7 +13,8 @@ def register(sub) -> None:
                         description=fmt.wrap("Print a shipped maneuver file: " + "; ".join(
                             f"{k}: {v}" for k, v in EXAMPLES.items()) + "."))
     ce.add_argument("name", nargs="?", default="paper_example", choices=list(EXAMPLES),
-                    help="which file (default: paper_example; offset_mount: the arm 0.5 m from the spacecraft CM)")
+                    help="which file (default: paper_example; offset_mount: the arm 0.5 m from the spacecraft CM; limits_example: "
+                         "[limits] and the shortest duration)")
     ce.set_defaults(run=run)
 
 

@@ -165,6 +165,7 @@ def summary_doc(m: Maneuver, pl, pk, chk, rtol, atol, reach: dict | None) -> dic
             "b4": m.b4,
             "method": m.method,
             "min_margin": m.min_margin,
+            "law": m.law,
         },
         "plan": plan_doc(pl),
         "peaks": {
@@ -224,6 +225,49 @@ def print_general_reach(r: dict, g0: float, b4: float, method: str) -> None:
               f"({iv['v_lo']:.3f}, {iv['v_hi']:.3f}) v-domain (b4 = {b4:g} is {inside})")
 
 
+_BOUND_NAME = {"torque": ("|tau_{j}|", "N m", 1.0), "rate": ("|q{j}_dot|", "deg/s", 180 / math.pi),
+               "acceleration": ("|q{j}_ddot|", "deg/s^2", 180 / math.pi)}
+
+
+def bound_text(kind: str, joint: int, bound: float) -> str:
+    """ "|tau_1| <= 1 N m" of a bound (joint 1 or 2; bound in SI units, printed in the file's units)."""
+    name, unit, f = _BOUND_NAME[kind]
+    return f"{name.format(j=joint)} <= {f * bound:.4g} {unit}"
+
+
+def print_limits(lim: dict) -> None:
+    """The [limits] part of ffplan plan's summary: duration, the bound(s) that set it, peak usage of each bound."""
+    law = {"quintic": "quintic (Eq. 17a)", "time_optimal": "time-optimal (TOPP-RA re-timing of the path)",
+           "smooth": "smoothed time-optimal"}[lim["law"]]
+    how = "the shortest within [limits]" if lim["duration"] == "minimum" else "given, checked against [limits]"
+    print(f"  limits: law {law}, T = {lim['T_s']:.6g} s ({how})")
+    if lim["law"] != "quintic" or lim["duration"] != "minimum":
+        print(f"    shortest quintic within the limits: T = {lim['shortest_quintic_T_s']:.6g} s")
+    if not lim["active"]:
+        print("    active bounds: none (T is longer than the shortest)")
+    for a in lim["active"]:
+        when = f"t = {a['t_start_s']:.3f} s" if a["t_start_s"] == a["t_end_s"] else \
+            f"t in [{a['t_start_s']:.3f}, {a['t_end_s']:.3f}] s"
+        note = " (largest sampled usage)" if a["source"] == "sampled" else ""
+        print(f"    active: {a['kind']} bound of joint {a['joint']}, {bound_text(a['kind'], a['joint'], a['bound'])}, "
+              f"{when}, usage {a['usage']:.4f}{note}")
+    b, u = lim["bounds"], lim["usage"]
+    rows = [("torque", b["tau_max_Nm"], u["tau"], 1.0), ("rate", b["q_dot_max_deg_s"], u["q_dot"], math.pi / 180),
+            ("acceleration", b["q_ddot_max_deg_s2"], u["q_ddot"], math.pi / 180)]
+    parts = [f"{bound_text(kind, j + 1, bb[j] * f)}: {uu[j]:.4f}" for kind, bb, uu, f in rows if bb is not None
+             for j in range(2)]
+    src = "minimum_duration" if lim["usage_source"] == "minimum_duration" else \
+        f"{lim['usage_sampling_hz']:g} Hz samples"
+    print(f"    peak usage (peak / bound, {src}): " + ", ".join(parts[:2]))
+    for k in range(2, len(parts), 2):
+        print("      " + ", ".join(parts[k:k + 2]))
+    rng = b["q_range_deg"]
+    ext = lim["q_extremes_deg"]
+    print("    joint angles: " + ", ".join(
+        f"q{j + 1} in [{ext[j][0]:.2f}, {ext[j][1]:.2f}] deg" +
+        ("" if rng is None or rng[j] is None else f" (range [{rng[j][0]:g}, {rng[j][1]:g}])") for j in range(2)))
+
+
 def print_summary(s: dict, title: str, files: list[Path], out: Path) -> None:
     i, p, k, v = s["input"], s["plan"], s["peaks"], s["verify"]
     general = "b" not in p
@@ -242,6 +286,8 @@ def print_summary(s: dict, title: str, files: list[Path], out: Path) -> None:
     print(f"  peak |tau_1| (upper arm) = {k['tau_Nm'][0]:.4f} N m,  peak |tau_2| (forearm) = {k['tau_Nm'][1]:.4f} N m")
     print(f"  peak |q1_dot| = {k['q_dot_deg_s'][0]:.3f} deg/s,  |q2_dot| = {k['q_dot_deg_s'][1]:.3f} deg/s,  "
           f"|theta0_dot| = {k['theta0_dot_deg_s']:.3f} deg/s")
+    if s.get("limits") is not None:
+        print_limits(s["limits"])
     print(f"  CVODE attitude check (Eq. 4, rtol {v['rtol']:.0e}, atol {v['atol']:.0e}): max |error| = "
           f"{v['max_error_rad']:.3e} rad, final = {v['final_error_rad']:.3e} rad ({v['steps']} steps)")
     r = s.get("reach")

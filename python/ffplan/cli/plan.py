@@ -26,7 +26,11 @@ TRAJECTORY_FILES = ("trajectory.csv", "trajectory.json", "joint_trajectory.yaml"
 def register(sub) -> None:
     pp = sub.add_parser("plan", help="plan the maneuver of a TOML file (see config-example)",
                         description=fmt.wrap("Plan, check and draw the maneuver described by a TOML file with sections "
-                        "[params] m, I, l, r; [start] theta_deg; [goal] theta_deg; [timing] T_s; [shape] b4 "
+                        "[params] m, I, l, r; [start] theta_deg; [goal] theta_deg; [timing] T_s (optional with [limits]: the shortest "
+                        "duration within them), law (optional: quintic, time_optimal or smooth; the last two re-time "
+                        "the path under [limits]); [limits] (optional: tau_max_Nm, q_dot_max_deg_s, q_ddot_max_deg_s2, "
+                        "q1_range_deg, q2_range_deg; the summary gives the active bounds and the peak usage of each, "
+                        "Figs. 4-6 draw the bounds); [shape] b4 "
                         "(optional, default 1; analytic planner only); [planner] method (optional: auto, analytic or "
                         "numeric) and min_margin (optional: refuse plans whose margin min(1 - |h|) is below it; plans "
                         "under 1e-3 get a warning). r[0] is the mount point r0: 0 is the paper's CM mount, r0 > 0 plans with the general "
@@ -65,10 +69,12 @@ def example_reach(m: Maneuver) -> dict | None:
 
 def _rate_times(m: Maneuver, args):
     """The sample times of --rate HZ for this maneuver (checked before any planning), or None without --rate."""
-    if args.rate is None:
-        return None
+    return None if args.rate is None else _rate_times_of(m.T, args)
+
+
+def _rate_times_of(T: float, args):
     try:
-        return export.rate_times(m.T, args.rate)
+        return export.rate_times(T, args.rate)
     except ValueError as e:
         raise Fail(f"--rate: {e}", EXIT_USAGE) from None
 
@@ -90,12 +96,12 @@ def write_outputs(m: Maneuver, pl, uniform, traj, summary: dict, out: OutputDir,
     out.write_text("trajectory.csv", export.csv_text(traj))
     out.write_text("trajectory.json", _trajectory_json(summary, traj, args.rate))
     out.write_text("joint_trajectory.yaml", export.ros_joint_trajectory_yaml(traj))
-    out.write_text("attitude.aem", export.aem_text(traj, epoch=epoch, comment=f"maneuver {m.source}, T = {m.T:g} s"))
+    out.write_text("attitude.aem", export.aem_text(traj, epoch=epoch, comment=f"maneuver {m.source}, T = {pl.T:g} s"))
     if args.no_figures:
         return list(out.written)
     from .. import figures  # matplotlib only when drawing
 
-    makers = figures.figure_makers(m.params, pl, uniform)
+    makers = figures.figure_makers(m.params, pl, uniform, limits=m.limits)
     frames = 48
     bar = progress(len(makers) + (frames if not args.no_gif else 0), "figures")
     try:
@@ -125,19 +131,119 @@ def plan_check(m: Maneuver, chk, traj) -> str | None:
     return None
 
 
+#: sampling rate of the limits report's peak usage (and of the peaks of a re-timed law), Hz; at least 4001 samples
+USAGE_RATE_HZ = 1000.0
+
+
+def _dense_samples(flown):
+    n = int(min(200_001, max(4001, USAGE_RATE_HZ * flown.T + 1)))
+    return flown.sample(np.linspace(0.0, flown.T, n))
+
+
+def time_law(m: Maneuver, pl):
+    """The plan-like object that is flown: pl itself (quintic law) or its path re-timed by the core under the
+    limits ([timing] law time_optimal / smooth, ffplan.retime)."""
+    if m.limits is None or m.law == "quintic":
+        return pl
+    try:
+        return _core.retime(pl, m.limits, method=m.law)
+    except _core.FfplanError as e:
+        raise core_failure(m, e) from None
+
+
+def _usage(dense, L) -> dict:
+    """Peak |value| / bound of each bound over the dense samples (None: no bound)."""
+    def ratio(x, bound):
+        return [float(np.max(np.abs(x[:, j])) / bound[j]) if bound is not None and np.isfinite(bound[j]) else None
+                for j in range(2)]
+
+    u = {"tau": ratio(dense.tau, L.tau_max), "q_dot": ratio(dense.q_dot, L.q_dot_max),
+         "q_ddot": ratio(dense.q_ddot, L.q_ddot_max)}
+    if u["q_ddot"] == [None, None]:
+        u["q_ddot"] = None
+    return u
+
+
+def _active_doc(a, source: str) -> dict:
+    return {"kind": a.kind, "joint": a.joint + 1, "bound": a.bound, "t_start_s": a.t_start, "t_end_s": a.t_end,
+            "usage": a.usage, "source": source}
+
+
+_KIND_KEY = {"torque": "tau", "rate": "q_dot", "acceleration": "q_ddot"}
+
+
+def limits_report(m: Maneuver, pl, flown, dense) -> dict | None:
+    """The [limits] part of the summary: the law and its duration, the bound(s) that set it (the core's
+    minimum_duration for the quintic of a CM plan, the re-timed law's active spans for time_optimal / smooth; for
+    a general-mount quintic the largest sampled usage), the peak usage of each bound and the joint extremes."""
+    L = m.limits
+    if L is None:
+        return None
+    usage = _usage(dense, L)
+    doc = {"law": m.law, "duration": "minimum" if m.T is None else "given", "T_s": flown.T,
+           "bounds": {"tau_max_Nm": list(L.tau_max), "q_dot_max_deg_s": fmt.deg(L.q_dot_max).tolist(),
+                      "q_ddot_max_deg_s2": None if L.q_ddot_max is None else fmt.deg(L.q_ddot_max).tolist(),
+                      "q_range_deg": None if L.q_range is None else
+                      [None if r is None else fmt.deg(r).tolist() for r in L.q_range]},
+           "usage": usage, "usage_source": "samples", "usage_sampling_hz": USAGE_RATE_HZ,
+           "q_extremes_deg": [[float(fmt.deg(np.min(dense.q[:, j]))), float(fmt.deg(np.max(dense.q[:, j])))]
+                              for j in range(2)]}
+    if flown is not pl:
+        doc["active"] = [_active_doc(a, "retime") for a in flown.active]
+        doc["shortest_quintic_T_s"] = pl.T
+    elif isinstance(pl, _core.Plan):
+        try:
+            md = _core.minimum_duration(pl, L)
+        except _core.FfplanError as e:
+            raise core_failure(m, e) from None
+        doc["shortest_quintic_T_s"] = md.T
+        if m.T is None:
+            doc["active"] = [_active_doc(md.active, "minimum_duration")]
+            doc["usage_source"] = "minimum_duration"
+            doc["usage"] = {k: (None if usage[k] is None else [x if x is None else float(md.usage[k][j])
+                                                                for j, x in enumerate(usage[k])]) for k in usage}
+        else:
+            doc["active"] = []  # T is given and longer than the shortest: no bound is reached
+    else:  # a GeneralPlan: the bound of the largest sampled usage, at its sample time
+        k, j = max(((k, j) for k in usage if usage[k] is not None for j in range(2) if usage[k][j] is not None),
+                   key=lambda kj: usage[kj[0]][kj[1]])
+        x = {"tau": dense.tau, "q_dot": dense.q_dot, "q_ddot": dense.q_ddot}[k][:, j]
+        t = float(dense.t[int(np.argmax(np.abs(x)))])
+        kind = {v: kk for kk, v in _KIND_KEY.items()}[k]
+        bound = {"tau": L.tau_max, "q_dot": L.q_dot_max, "q_ddot": L.q_ddot_max}[k][j]
+        doc["active"] = [{"kind": kind, "joint": j + 1, "bound": bound, "t_start_s": t, "t_end_s": t,
+                          "usage": usage[k][j], "source": "sampled"}] if m.T is None else []
+    return doc
+
+
+class _Peaks:
+    """Peaks of a re-timed law from its dense samples (the fields of Plan.peaks the summary uses)."""
+
+    def __init__(self, dense):
+        self.tau = np.max(np.abs(dense.tau), axis=0)
+        self.q_dot = np.max(np.abs(dense.q_dot), axis=0)
+        self.theta0_dot = float(np.max(np.abs(dense.theta_dot[:, 0])))
+
+
 def run_maneuver(m: Maneuver, out: OutputDir, args, *, title: str, rtol: float = 1e-10, atol: float = 1e-12) -> int:
     """Plan m, check it with CVODE, write the outputs into out and print the summary (or JSON)."""
-    rate_t = _rate_times(m, args)
+    if m.T is not None:
+        _rate_times(m, args)  # --rate checked against T before planning
     pl = plan_maneuver(m)
-    uniform = pl.sample(np.linspace(0.0, pl.T, args.samples))
-    traj = uniform if rate_t is None else pl.sample(rate_t)  # export.sample_at_rate(pl, args.rate)
-    pk = pl.peaks(4001)
+    flown = time_law(m, pl)
+    rate_t = None if args.rate is None else _rate_times_of(flown.T, args)
+    uniform = flown.sample(np.linspace(0.0, flown.T, args.samples))
+    traj = uniform if rate_t is None else flown.sample(rate_t)  # export.sample_at_rate(pl, args.rate)
+    dense = _dense_samples(flown) if m.limits is not None else None
+    pk = pl.peaks(4001) if flown is pl else _Peaks(dense)
     try:
-        chk = _core.verify_attitude(m.params, pl, rtol=rtol, atol=atol)
+        chk = _core.verify_attitude(m.params, flown, rtol=rtol, atol=atol)
     except _core.FfplanError as e:
         raise core_failure(m, e, "the CVODE check") from None
     summary = fmt.summary_doc(m, pl, pk, chk, rtol, atol, example_reach(m))
-    files = write_outputs(m, pl, uniform, traj, summary, out, args)
+    summary["input"]["T_s"] = flown.T
+    summary["limits"] = limits_report(m, pl, flown, dense)
+    files = write_outputs(m, flown, uniform, traj, summary, out, args)
     failed = plan_check(m, chk, uniform)
     if failed is not None:
         out.report_replaced()

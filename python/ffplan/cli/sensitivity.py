@@ -42,7 +42,7 @@ def run(args) -> int:
         "method": "feed-forward torques of the plan (Eq. 1, planning parameters) applied to a system with one "
                   "parameter scaled by (1 + fraction); SUNDIALS CVODE on Eq. 1 + Eq. 3, rtol 1e-10",
         "input": {"theta_in_deg": fmt.deg(m.theta_in).tolist(), "theta_fin_deg": fmt.deg(m.theta_fin).tolist(),
-                  "T_s": m.T, "b4": m.b4},
+                  "T_s": pl.T, "b4": m.b4},
         "records": [{"name": r.name, "fraction": r.fraction,
                      "final_attitude_error_deg": float(fmt.deg(r.final_attitude_error)),
                      "final_joint_error_deg": float(fmt.deg(r.final_joint_error))} for r in recs],
@@ -51,7 +51,7 @@ def run(args) -> int:
     if not args.no_figures:
         from ..figures import sensitivity_figure  # matplotlib only when drawing
 
-        fig = sensitivity_figure(recs, title_extra=f"T = {m.T:g} s, b4 = {fmt.b4_text(m.b4)}")
+        fig = sensitivity_figure(recs, title_extra=f"T = {pl.T:g} s, b4 = {fmt.b4_text(m.b4)}")
         files.append(out.save_figure("sensitivity.png", fig, dpi=130))
     fmt.report(doc, files, args.json, lambda: fmt.print_sensitivity(doc, title, files, out.path))
     out.report_replaced()
