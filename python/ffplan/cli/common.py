@@ -66,17 +66,61 @@ def core_failure(m: Maneuver | None, e: _core.FfplanError, doing: str = "plannin
 def plan_maneuver(m: Maneuver):
     """The plan of a maneuver (the core's front door: method auto / analytic / numeric; with [limits] and no T the
     shortest quintic within them, with T a check of T against them); Fail on refusal."""
-    kw = {"min_margin": m.min_margin, "limits": m.limits}
     try:
-        if m.method == "numeric":
-            return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, method="numeric", **kw)
-        return _core.plan(m.params, m.theta_in, m.theta_fin, m.T, m.b4, method=m.method, **kw)
+        return _front_door(m, m.T, m.limits)
     except _core.FfplanError as e:
         f = core_failure(m, e)
-        if m.T is None and f.error_code == "JointRangeViolated":  # the front door checked the path timed at 10 s
-            f = Fail(f"{f}; times are those of the path planned at T = 10 s (joint ranges do not depend on the "
-                     "timing)", f.exit_code, error_code=f.error_code, category=f.category)
+        if f.error_code == "JointRangeViolated":
+            raise Fail(f"{f}; {_range_violation(m)}", f.exit_code, error_code=f.error_code,
+                       category=f.category) from None
+        if f.error_code == "DurationInvalid" and m.limits is not None and m.T is not None:
+            try:
+                shortest = _front_door(m, None, m.limits).T
+            except _core.FfplanError:
+                raise f from None
+            raise Fail(f"{m.source}: [timing] T_s = {m.T:g} is shorter than the shortest quintic within [limits], "
+                       f"{shortest:.6g} s (omit T_s for it)", f.exit_code, error_code=f.error_code,
+                       category=f.category) from None
         raise f from None
+
+
+def _front_door(m: Maneuver, T, limits):
+    kw = {"min_margin": m.min_margin, "limits": limits}
+    if m.method == "numeric":
+        return _core.plan(m.params, m.theta_in, m.theta_fin, T, method="numeric", **kw)
+    return _core.plan(m.params, m.theta_in, m.theta_fin, T, m.b4, method=m.method, **kw)
+
+
+def _range_violation(m: Maneuver) -> str:
+    """Where the path leaves a joint range (the front door says which joint only): the core's minimum_duration on
+    the path without limits gives the joint, time and value for a CM plan; for a general-mount plan the worst of
+    1 kHz samples. Times are those of the path at T_s (at 10 s without T_s: ranges do not depend on the timing)."""
+    T = 10.0 if m.T is None else m.T
+    note = "" if m.T is not None else " (times of the path at T = 10 s; joint ranges do not depend on the timing)"
+    try:
+        pl = _front_door(m, T, None)
+        if isinstance(pl, _core.Plan):
+            _core.minimum_duration(pl, m.limits)
+            return "where: not found again" + note
+    except _core.FfplanError as e:
+        msg = str(e)
+        return (msg[msg.index("; q") + 2:] if "; q" in msg else msg) + note
+    import numpy as np
+
+    tr = pl.sample(np.linspace(0.0, T, int(1000 * T) + 1))
+    worst = None
+    for j, r in enumerate(m.limits.q_range or ()):
+        if r is None:
+            continue
+        over = np.maximum(tr.q[:, j] - r[1], r[0] - tr.q[:, j])
+        k = int(np.argmax(over))
+        if over[k] > 0 and (worst is None or over[k] > worst[0]):
+            worst = (over[k], j, k, r[1] if tr.q[k, j] > r[1] else r[0])
+    if worst is None:
+        return "where: not found on 1 kHz samples" + note
+    _, j, k, b = worst
+    return (f"q{j + 1} = {np.degrees(tr.q[k, j]):.4g} deg at t = {tr.t[k]:.4g} s (1 kHz samples) is beyond its bound "
+            f"{np.degrees(b):.4g} deg" + note)
 
 
 def maneuver(args) -> tuple[Maneuver, str]:
