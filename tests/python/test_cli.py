@@ -777,3 +777,192 @@ def test_low_margin_plans_warn_and_min_margin_refuses(tmp_path):
     (tmp_path / "m.toml").write_text(GOOD_TOML + "[planner]\nmin_margin = 0.001\n")
     res = run_cli(["plan", "--config", "m.toml", "--no-figures", "--out", "fresh"], cwd=tmp_path)
     assert res.returncode == 0 and res.stderr == "", res.stderr
+
+
+# ---- issue 12, item 6: [limits] in maneuver files ------------------------------------------------------------------
+
+Q_DOT_DEG = 28.6  # the shipped limits example: |tau_i| <= 1 N m, |q_dot_i| <= 28.6 deg/s, q1 in [-185, 185] deg
+LIMITS_TOML = edit("T_s = 10.0\n", "") + f"""[limits]
+tau_max_Nm = [1.0, 1.0]
+q_dot_max_deg_s = [{Q_DOT_DEG}, {Q_DOT_DEG}]
+q1_range_deg = [-185.0, 185.0]
+"""
+
+
+def limits_edit(old, new):
+    assert old in LIMITS_TOML
+    return LIMITS_TOML.replace(old, new)
+
+
+def _shortest_quintic_by_scaling(n=200_001):
+    """The shortest quintic T of the paper's path from the scaling laws applied to dense samples of the 10 s plan
+    (rates ~ 1/T, torques ~ 1/T^2), with first-principles torques: independent of minimum_duration."""
+    import ffplan
+    from limits_reference import torques_fp
+
+    p = ffplan.SystemParams.paper_example()
+    pl = ffplan.plan(p, np.radians([10, 40, 45]), np.radians([-45, 60, 70]), 10.0, 1.0)
+    s = pl.sample(np.linspace(0.0, 10.0, n))
+    tau = torques_fp(p, s.q, s.q_dot, s.q_ddot)
+    return max(10.0 * np.max(np.abs(s.q_dot)) / np.radians(Q_DOT_DEG), 10.0 * np.sqrt(np.max(np.abs(tau)) / 1.0))
+
+
+def test_limits_file_end_to_end(tmp_path):
+    import ffplan
+    from limits_reference import torques_fp
+
+    (tmp_path / "lim.toml").write_text(LIMITS_TOML)
+    res = run_cli(["plan", "--config", "lim.toml", "--json", "--no-gif", "--samples", "51", "--rate", "1000"],
+                  cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    lim = doc["limits"]
+    # the same plan, independently: planned at 10 s, then the core's minimum_duration; and by the scaling laws
+    p = ffplan.SystemParams.paper_example()
+    L = ffplan.Limits(tau_max=(1.0, 1.0), q_dot_max=(np.radians(Q_DOT_DEG),) * 2,
+                      q_range=((np.radians(-185), np.radians(185)), None))
+    md = ffplan.minimum_duration(ffplan.plan(p, np.radians([10, 40, 45]), np.radians([-45, 60, 70]), 10.0, 1.0), L)
+    assert lim["T_s"] == pytest.approx(md.T, rel=1e-12) and doc["input"]["T_s"] == lim["T_s"]
+    assert lim["T_s"] == pytest.approx(_shortest_quintic_by_scaling(), rel=1e-6)
+    assert lim["law"] == "quintic" and lim["duration"] == "minimum"
+    (a,) = lim["active"]
+    assert (a["kind"], a["joint"]) == ("rate", 1) and a["bound"] == pytest.approx(np.radians(Q_DOT_DEG), rel=1e-15)
+    assert a["t_start_s"] == pytest.approx(md.active.t_start, abs=1e-5)  # a flat peak, located by golden section
+    assert lim["bounds"]["q_dot_max_deg_s"] == pytest.approx([Q_DOT_DEG] * 2, rel=1e-14)
+    assert lim["bounds"]["q_range_deg"][0] == pytest.approx([-185, 185], rel=1e-14) and lim["bounds"]["q_range_deg"][1] is None
+    # the written 1 kHz trajectory meets every bound, torques from first principles; the active bound is reached
+    traj = json.loads((tmp_path / "ffplan-out" / "trajectory.json").read_text())
+    assert traj["limits"] == lim
+    tr = {k: np.array(v) for k, v in traj["trajectory"].items()}
+    tau = torques_fp(p, tr["q"], tr["q_dot"], tr["q_ddot"])
+    assert np.max(np.abs(tau)) <= 1.0 + 1e-6
+    rate_use = np.max(np.abs(tr["q_dot"]), axis=0) / np.radians(Q_DOT_DEG)
+    assert np.max(rate_use) <= 1 + 1e-9 and rate_use[0] > 1 - 1e-5
+    assert lim["usage"]["q_dot"] == pytest.approx(rate_use, abs=1e-5)
+    assert lim["usage"]["tau"] == pytest.approx(np.max(np.abs(tau), axis=0), abs=1e-5)
+    assert lim["q_extremes_deg"][0][1] == pytest.approx(np.degrees(np.max(tr["q"][:, 0])), abs=1e-3)
+    assert tr["t"][-1] == pytest.approx(lim["T_s"], abs=1e-12)
+    # the text summary: duration, active bound and usage
+    res = run_cli(["plan", "--config", "lim.toml", "--no-figures", "--out", "txt"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert f"T = {md.T:.6g} s (the shortest within [limits])" in res.stdout
+    assert "active: rate bound of joint 1, |q1_dot| <= 28.6 deg/s, t = " + f"{md.active.t_start:.3f} s" in res.stdout
+    assert "peak usage" in res.stdout and "|tau_1| <= 1 N m: " in res.stdout
+
+
+def test_duration_minimum_and_time_optimal_law(tmp_path):
+    import ffplan
+    from limits_reference import torques_fp
+
+    (tmp_path / "a.toml").write_text(limits_edit("[timing]\n", '[timing]\nduration = "minimum"\n'))
+    (tmp_path / "b.toml").write_text(limits_edit("[timing]\n", '[timing]\nlaw = "time_optimal"\n'))
+    ta, tb = (json.loads(run_cli(["plan", "--config", f, "--json", "--no-figures", "--out", f[0], "--rate", "1000"],
+                                 cwd=tmp_path).stdout) for f in ("a.toml", "b.toml"))
+    assert ta["limits"]["T_s"] == pytest.approx(_shortest_quintic_by_scaling(), rel=1e-6)
+    assert tb["limits"]["law"] == "time_optimal" and tb["limits"]["shortest_quintic_T_s"] == ta["limits"]["T_s"]
+    # faster than the quintic, and no faster than the rate-only lower bound int max_j |q_j'(s)| / q_dot_max ds
+    p = ffplan.SystemParams.paper_example()
+    pl = ffplan.plan(p, np.radians([10, 40, 45]), np.radians([-45, 60, 70]), 10.0, 1.0)
+    s = pl.sample(np.linspace(0, 10, 100_001))
+    rate_only = np.trapezoid(np.max(np.abs(s.q_dot), axis=1) / np.radians(Q_DOT_DEG), s.t)
+    assert rate_only < tb["limits"]["T_s"] < 0.85 * ta["limits"]["T_s"]
+    kinds = {(x["kind"], x["joint"]) for x in tb["limits"]["active"]}
+    assert {("torque", 1), ("rate", 1)} <= kinds and len(tb["limits"]["active"]) >= 3
+    tr = {k: np.array(v) for k, v in json.loads((tmp_path / "b" / "trajectory.json").read_text())["trajectory"].items()}
+    tau = torques_fp(p, tr["q"], tr["q_dot"], tr["q_ddot"])
+    assert np.max(np.abs(tau)) <= 1 + 1e-6 and np.max(np.abs(tr["q_dot"])) <= np.radians(Q_DOT_DEG) * (1 + 1e-9)
+    np.testing.assert_allclose(tr["theta"][-1], np.radians([-45, 60, 70]), atol=1e-9)
+
+
+BAD_LIMITS = [  # (label, file text, exit code, needles)
+    ("negative torque", limits_edit("tau_max_Nm = [1.0, 1.0]", "tau_max_Nm = [1.0, -1.0]"), 2,
+     ["[limits] tau_max_Nm[1] = -1", "tau_max[1]"]),
+    ("zero rate", limits_edit("q_dot_max_deg_s = [28.6, 28.6]", "q_dot_max_deg_s = [0, 28.6]"), 2,
+     ["[limits] q_dot_max_deg_s[0] = 0", "> 0"]),
+    ("negative acceleration", LIMITS_TOML + "q_ddot_max_deg_s2 = [5, -3]\n", 2, ["[limits] q_ddot_max_deg_s2[1] = -3"]),
+    ("reversed range", limits_edit("q1_range_deg = [-185.0, 185.0]", "q1_range_deg = [185, -185]"), 2,
+     ["[limits] q1_range_deg = [185, -185]", "lo < hi"]),
+    ("nan bound", limits_edit("tau_max_Nm = [1.0, 1.0]", "tau_max_Nm = [nan, 1.0]"), 2,
+     ["[limits] tau_max_Nm[0] must be finite"]),
+    ("string bound", limits_edit("tau_max_Nm = [1.0, 1.0]", 'tau_max_Nm = [1.0, "one"]'), 2,
+     ["[limits] tau_max_Nm[1] must be a number, got 'one'"]),
+    ("three entries", limits_edit("tau_max_Nm = [1.0, 1.0]", "tau_max_Nm = [1.0, 1.0, 1.0]"), 2,
+     ["[limits] tau_max_Nm must have 2 entries, got 3"]),
+    ("scalar bound", limits_edit("tau_max_Nm = [1.0, 1.0]", "tau_max_Nm = 1.0"), 2,
+     ["[limits] tau_max_Nm must be an array of 2 numbers"]),
+    ("missing rate", limits_edit("q_dot_max_deg_s = [28.6, 28.6]\n", ""), 2, ["missing [limits] q_dot_max_deg_s"]),
+    ("unknown key", LIMITS_TOML + "jerk_max = [1, 1]\n", 2, ["unknown key [limits] jerk_max"]),
+    ("unknown law", limits_edit("[timing]\n", '[timing]\nlaw = "fast"\n'), 2, ["[timing] law must be one of", "'fast'"]),
+    ("law without limits", edit("T_s = 10.0", 'T_s = 10.0\nlaw = "smooth"'), 2, ["[timing] law = 'smooth' needs a [limits]"]),
+    ("minimum without limits", edit("T_s = 10.0", 'duration = "minimum"'), 2, ['duration = "minimum" needs a [limits]']),
+    ("T and minimum", limits_edit("[timing]\n", '[timing]\nT_s = 20.0\nduration = "minimum"\n'), 2,
+     ["[timing] T_s = 20 and duration"]),
+    ("T with the time-optimal law", limits_edit("[timing]\n", '[timing]\nT_s = 20.0\nlaw = "time_optimal"\n'), 2,
+     ["[timing] T_s = 20 does not apply to law = 'time_optimal'"]),
+    ("time-optimal off the CM", limits_edit("[timing]\n", '[timing]\nlaw = "smooth"\n').replace(
+        "r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]"), 2, ["needs [params] r[0] = 0", "r[0] = 0.3"]),
+    ("T too short", limits_edit("[timing]\n", "[timing]\nT_s = 10.0\n"), 2,
+     ["[timing] T_s = 10 is shorter than the shortest quintic within [limits], 16.1"]),
+    ("q1 out of range", limits_edit("q1_range_deg = [-185.0, 185.0]", "q1_range_deg = [-170, 170]"), 3,
+     ["JointRangeViolated", "joint 1", "q1 = ", "178.1 deg) at t = "]),
+    ("q2 out of range", LIMITS_TOML + "q2_range_deg = [0, 150]\n", 3, ["JointRangeViolated", "q2 = ", "155.3 deg) at t = "]),
+    ("q1 out of range off the CM", limits_edit("q1_range_deg = [-185.0, 185.0]", "q1_range_deg = [-100, 100]").replace(
+        "r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]"), 3, ["JointRangeViolated", "q1 = 105 deg at t = 10 s"]),
+]
+
+
+@pytest.mark.parametrize("label,text,code,needles", BAD_LIMITS, ids=[b[0] for b in BAD_LIMITS])
+def test_bad_limits_give_one_line_naming_key_and_value(label, text, code, needles, tmp_path):
+    (tmp_path / "bad.toml").write_text(text)
+    res = run_cli(["plan", "--config", "bad.toml", "--no-figures"], cwd=tmp_path)
+    line = assert_clean_failure(res, code, "bad.toml", *needles)
+    assert "\n" not in line
+    assert not (tmp_path / "ffplan-out").exists()
+
+
+def test_limits_range_violation_time_is_the_path_s(tmp_path):
+    """The time in the message is that of the path at 10 s (no T_s): the plan there has q1 at the printed value."""
+    import ffplan
+
+    (tmp_path / "bad.toml").write_text(limits_edit("q1_range_deg = [-185.0, 185.0]", "q1_range_deg = [-170, 170]"))
+    line = assert_clean_failure(run_cli(["plan", "--config", "bad.toml", "--no-figures", "--json"], cwd=tmp_path), 3)
+    t = float(line.split(" at t = ")[1].split()[0])
+    q1 = float(line.split("q1 = ")[-1].split()[0])
+    pl = ffplan.plan(ffplan.SystemParams.paper_example(), np.radians([10, 40, 45]), np.radians([-45, 60, 70]), 10.0, 1.0)
+    assert pl.sample(np.array([t])).q[0, 0] == pytest.approx(q1, abs=1e-5)
+    dense = pl.sample(np.linspace(0, 10, 100_001)).q[:, 0]
+    assert q1 == pytest.approx(np.max(dense), abs=1e-5) and q1 > np.radians(170)
+
+
+def test_config_example_limits_example_plans_and_draws_the_bounds(tmp_path):
+    res = run_cli(["config-example", "limits_example"], cwd=tmp_path)
+    assert res.returncode == 0 and "[limits]" in res.stdout and "tau_max_Nm" in res.stdout
+    (tmp_path / "lim.toml").write_text(res.stdout)
+    res = run_cli(["plan", "--config", "lim.toml", "--no-gif", "--samples", "101"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "limits: law quintic" in res.stdout and "active: rate bound of joint 1" in res.stdout
+    for name in ("fig4_rates.png", "fig5_tau2_forearm.png", "fig6_tau1_upper_arm.png"):
+        assert_png(tmp_path / "ffplan-out" / name)
+
+
+def test_figures_draw_the_bounds_as_dashed_lines():
+    import ffplan
+    from ffplan import figures
+
+    p = ffplan.SystemParams.paper_example()
+    L = ffplan.Limits(tau_max=(1.0, 0.7), q_dot_max=(0.5, 0.4))
+    pl = ffplan.plan(p, np.radians([10, 40, 45]), np.radians([-45, 60, 70]), None, 1.0, limits=L)
+    tr = pl.sample(np.linspace(0, pl.T, 101))
+
+    def dashed_levels(fig):
+        ax = fig.axes[0]
+        out = sorted({round(float(ln.get_ydata()[0]), 9) for ln in ax.lines
+                      if ln.get_linestyle() not in ("-", "None") and np.ptp(ln.get_ydata()) == 0})
+        figures.plt.close(fig)
+        return out
+
+    assert dashed_levels(figures.fig6_tau1(tr, pl, L)) == [-1.0, 1.0]
+    assert dashed_levels(figures.fig5_tau2(tr, pl, L)) == [-0.7, 0.7]
+    levels = [round(float(np.degrees(x)), 9) for x in (0.5, 0.4)]
+    assert dashed_levels(figures.fig4_rates(tr, pl, L)) == sorted([-levels[0], -levels[1], levels[1], levels[0]])
+    assert dashed_levels(figures.fig6_tau1(tr, pl)) == []  # no limits: no bound lines
