@@ -180,6 +180,9 @@ def fig3_angles(traj, plan):
     return fig
 
 
+_C_BOUND_LINE = "#6a51a3"  # a bound shared by both joints (the spacecraft rate is dashed grey)
+
+
 def _bound_lines(ax, bound, color, label):
     """A bound +-bound as dashed horizontal lines (one legend entry)."""
     ax.axhline(bound, color=color, lw=1.1, ls=(0, (5, 3)), alpha=0.85, label=label)
@@ -193,7 +196,7 @@ def fig4_rates(traj, plan, limits=None):
     if limits is not None:
         b = [_deg(x) for x in limits.q_dot_max]
         if b[0] == b[1]:
-            _bound_lines(ax, b[0], "k", r"$|\dot q_j| \leq$" + f" {b[0]:.4g} deg/s ([limits])")
+            _bound_lines(ax, b[0], _C_BOUND_LINE, r"$|\dot q_j| \leq$" + f" {b[0]:.4g} deg/s ([limits])")
         else:
             for j, c in ((0, _C_L1), (1, _C_L2)):
                 _bound_lines(ax, b[j], c, r"$|\dot q_" + f"{j + 1}" + r"| \leq$" + f" {b[j]:.4g} deg/s ([limits])")

@@ -9,6 +9,7 @@ from ..analysis import sensitivity
 from . import format as fmt
 from .args import EPILOG, add_out
 from .common import EXIT_OK, core_failure, maneuver, plan_maneuver, prepare_outputs, progress
+from .plan import time_law
 
 
 def register(sub) -> None:
@@ -26,7 +27,7 @@ def register(sub) -> None:
 def run(args) -> int:
     out = prepare_outputs(args)
     m, title = maneuver(args)
-    pl = plan_maneuver(m)
+    pl = time_law(m, plan_maneuver(m))  # with [timing] law time_optimal / smooth, the re-timed path
     names, fractions = ("m0", "I0", "m2", "I2"), (-0.1, -0.05, -0.01, 0.01, 0.05, 0.1)
     recs = []
     try:
