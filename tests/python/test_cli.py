@@ -966,3 +966,24 @@ def test_figures_draw_the_bounds_as_dashed_lines():
     levels = [round(float(np.degrees(x)), 9) for x in (0.5, 0.4)]
     assert dashed_levels(figures.fig4_rates(tr, pl, L)) == sorted([-levels[0], -levels[1], levels[1], levels[0]])
     assert dashed_levels(figures.fig6_tau1(tr, pl)) == []  # no limits: no bound lines
+
+
+LIMIT_KEYS = [("tau_max_Nm = [1.0, 1.0]", "tau_max_Nm"), ("q_dot_max_deg_s = [28.6, 28.6]", "q_dot_max_deg_s"),
+              ("q1_range_deg = [-185.0, 185.0]", "q1_range_deg")]
+
+
+@settings(max_examples=200, deadline=None)
+@given(value=_toml_value(), where=st.sampled_from(LIMIT_KEYS), wrap=st.integers(0, 3))
+def test_any_limits_value_gives_a_maneuver_or_one_config_error(value, where, wrap, tmp_path_factory):
+    from ffplan.config import ConfigError, load_config
+
+    path = tmp_path_factory.mktemp("h") / "f.toml"
+    path.write_text(limits_edit(where[0], f"{where[1]} = " + "[" * wrap + value + "]" * wrap))
+    try:
+        m = load_config(path)
+    except ConfigError as e:
+        msg = str(e)
+        assert "\n" not in msg and msg.startswith(f"{path}: ")
+        assert f"[limits] {where[1]}" in msg or "invalid TOML" in msg or "nested" in msg, msg
+    else:
+        assert m.limits is not None and m.T is None
