@@ -987,3 +987,22 @@ def test_any_limits_value_gives_a_maneuver_or_one_config_error(value, where, wra
         assert f"[limits] {where[1]}" in msg or "invalid TOML" in msg or "nested" in msg, msg
     else:
         assert m.limits is not None and m.T is None
+
+
+def test_limits_off_the_cm_give_the_shortest_quintic(tmp_path):
+    """r0 > 0: the general plan's shortest quintic; T by the scaling laws on dense samples of the 10 s plan."""
+    import ffplan
+    from limits_reference import torques_fp
+
+    (tmp_path / "off.toml").write_text(limits_edit("r = [0.0, 0.5, 0.5]", "r = [0.3, 0.5, 0.5]"))
+    res = run_cli(["plan", "--config", "off.toml", "--json", "--no-figures"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    lim = json.loads(res.stdout)["limits"]
+    p0 = ffplan.SystemParams.paper_example()
+    p = ffplan.SystemParams(p0.m, p0.I, p0.l, [0.3, 0.5, 0.5])
+    s = ffplan.plan(p, np.radians([10, 40, 45]), np.radians([-45, 60, 70]), 10.0, 1.0).sample(np.linspace(0, 10, 100_001))
+    tau = torques_fp(p, s.q, s.q_dot, s.q_ddot)
+    T = max(10.0 * np.max(np.abs(s.q_dot)) / np.radians(Q_DOT_DEG), 10.0 * np.sqrt(np.max(np.abs(tau))))
+    assert lim["T_s"] == pytest.approx(T, rel=1e-6)
+    (a,) = lim["active"]
+    assert a["source"] == "sampled" and a["usage"] == pytest.approx(1.0, abs=1e-6)

@@ -169,7 +169,8 @@ def _active_doc(a, source: str) -> dict:
             "usage": a.usage, "source": source}
 
 
-_KIND_KEY = {"torque": "tau", "rate": "q_dot", "acceleration": "q_ddot"}
+#: ActiveBound.kind and the usage key (and Trajectory field) of each kind of bound
+_KINDS = (("torque", "tau"), ("rate", "q_dot"), ("acceleration", "q_ddot"))
 
 
 def limits_report(m: Maneuver, pl, flown, dense) -> dict | None:
@@ -204,15 +205,14 @@ def limits_report(m: Maneuver, pl, flown, dense) -> dict | None:
                                                                 for j, x in enumerate(usage[k])]) for k in usage}
         else:
             doc["active"] = []  # T is given and longer than the shortest: no bound is reached
-    else:  # a GeneralPlan: the bound of the largest sampled usage, at its sample time
-        k, j = max(((k, j) for k in usage if usage[k] is not None for j in range(2) if usage[k][j] is not None),
-                   key=lambda kj: usage[kj[0]][kj[1]])
-        x = {"tau": dense.tau, "q_dot": dense.q_dot, "q_ddot": dense.q_ddot}[k][:, j]
-        t = float(dense.t[int(np.argmax(np.abs(x)))])
-        kind = {v: kk for kk, v in _KIND_KEY.items()}[k]
-        bound = {"tau": L.tau_max, "q_dot": L.q_dot_max, "q_ddot": L.q_ddot_max}[k][j]
-        doc["active"] = [{"kind": kind, "joint": j + 1, "bound": bound, "t_start_s": t, "t_end_s": t,
-                          "usage": usage[k][j], "source": "sampled"}] if m.T is None else []
+    else:  # a GeneralPlan (minimum_duration takes CM plans): the bound of the largest sampled usage, at its time
+        kind, key, j = max(((kind, key, j) for kind, key in _KINDS for j in range(2) if (usage[key] or [None] * 2)[j]
+                            is not None), key=lambda c: usage[c[1]][c[2]])
+        k = int(np.argmax(np.abs(getattr(dense, key)[:, j])))
+        bound = {"tau": L.tau_max, "q_dot": L.q_dot_max, "q_ddot": L.q_ddot_max}[key][j]
+        doc["active"] = [{"kind": kind, "joint": j + 1, "bound": bound, "t_start_s": float(dense.t[k]),
+                          "t_end_s": float(dense.t[k]), "usage": usage[key][j], "source": "sampled"}] \
+            if m.T is None else []
     return doc
 
 
