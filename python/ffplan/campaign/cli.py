@@ -174,7 +174,8 @@ def run_montecarlo(args) -> int:
         if v < low:
             raise _Usage(f"{opt} must be >= {low}, got {v}")
     m = cfg.maneuver
-    plan = _core.plan(m.params, m.theta_in, m.theta_fin, m.T, b4=m.b4, method=m.method)
+    plan = _core.plan(m.params, m.theta_in, m.theta_fin, m.T, b4=m.b4, method=m.method,
+                      limits=getattr(m, "limits", None))
     r = monte_carlo(m.params, plan, runs, cfg.dispersion, seed=seed, out=args.out, n_out=n_out,
                     full_model=cfg.full_model, **_engine_kwargs(args))
     s = r.summary
