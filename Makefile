@@ -87,7 +87,7 @@ test-fuzz: deps
 test-python: venv
 	$(PY) -m pytest -q tests/python
 
-test: test-cpp test-asan test-fuzz test-python test-wheel firmware
+test: test-cpp test-asan test-fuzz test-python test-wheel firmware lint
 
 # Release artefacts (packaging/dist.sh): dist/ffplan-X.tar.gz (sdist) and a manylinux wheel with CVODE
 # bundled by auditwheel. test-wheel installs that wheel into a fresh venv and runs tests/python against

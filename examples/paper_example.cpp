@@ -1,6 +1,6 @@
 // The example of Section IV of Papadopoulos & Nanos: Table 1 parameters, T = 10 s,
 // (theta_0, theta_1, theta_2) from (10, 40, 45) deg to (-45, 60, 70) deg with b_4 = 1.
-// Prints the plan's numbers, checks its attitude with CVODE (Eq. 4) and writes the sampled
+// Prints the plan's numbers, checks its attitude with CVODE (zero momentum, Eq. 3) and writes the sampled
 // trajectory as CSV (first argument, default paper_example.csv).
 #include <cmath>
 #include <cstdio>
@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "CVODE verification failed: %s\n", check.message());
     return 1;
   }
-  std::printf("  CVODE attitude check (Eq. 4, rtol %.0e, atol %.0e): max |error| = %.3e rad, final = %.3e rad "
+  std::printf("  CVODE attitude check (Eq. 3, rtol %.0e, atol %.0e): max |error| = %.3e rad, final = %.3e rad "
               "(%ld steps)\n",
               vo.rtol, vo.atol, check.value.max_error, check.value.final_error, check.value.steps);
 

@@ -4,7 +4,7 @@ Python interface to the ffplan C++ core, after Papadopoulos & Nanos, "On Configu
 for Free-floating Space Robots": a spacecraft (body 0) carrying a 2-link arm (bodies 1, 2),
 zero angular momentum (Eq. 4), the CM-mount transform (Eqs. 25-27), the polynomial planner
 (Eqs. 28-31) with its exact reachable attitudes and b4 ranges, and independent SUNDIALS CVODE checks:
-of the attitude (Eq. 4) and a forward simulation of the feed-forward torques (Eq. 1).
+of the attitude (Eq. 3) and a forward simulation of the feed-forward torques (Eq. 1).
 The same names serve an arm mounted anywhere on the spacecraft (r0 > 0): the corrected Eq. 19
 transform (u = sum e_k theta_k, v = |Z|^2, w = arg Z; docs/general_mount.md), plan() returning a
 GeneralPlan (analytic, or the numeric planner when the analytic one refuses), and the general

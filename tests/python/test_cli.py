@@ -700,8 +700,8 @@ def test_commands_without_figures_work_without_matplotlib(command, files, no_plo
 
 
 @pytest.mark.parametrize("max_error,theta0_shift,needle", [
-    (1.556, 0.0, "CVODE check of Eq. 4"),     # issue 17 item 2: the check itself reports a large error
-    (float("nan"), 0.0, "CVODE check of Eq. 4"),
+    (1.556, 0.0, "CVODE check of Eq. 3"),     # issue 17 item 2: the check itself reports a large error
+    (float("nan"), 0.0, "CVODE check of Eq. 3"),
     (2e-9, 0.0541, "CVODE attitude at T misses the goal"),   # issue 17 item 1: a plan that misses its goal
     (2e-9, -2e-6, "CVODE attitude at T misses the goal"),
 ])

@@ -174,7 +174,7 @@ def summary_doc(m: Maneuver, pl, pk, chk, rtol, atol, reach: dict | None) -> dic
             "theta0_dot_deg_s": float(deg(pk.theta0_dot)),
         },
         "verify": {
-            "method": "SUNDIALS CVODE on Eq. 4",
+            "method": "SUNDIALS CVODE on Eq. 3 (zero momentum, relative coordinates)",
             "rtol": rtol,
             "atol": atol,
             "max_error_rad": chk.max_error,
@@ -288,7 +288,7 @@ def print_summary(s: dict, title: str, files: list[Path], out: Path) -> None:
           f"|theta0_dot| = {k['theta0_dot_deg_s']:.3f} deg/s")
     if s.get("limits") is not None:
         print_limits(s["limits"])
-    print(f"  CVODE attitude check (Eq. 4, rtol {v['rtol']:.0e}, atol {v['atol']:.0e}): max |error| = "
+    print(f"  CVODE attitude check (Eq. 3, rtol {v['rtol']:.0e}, atol {v['atol']:.0e}): max |error| = "
           f"{v['max_error_rad']:.3e} rad, final = {v['final_error_rad']:.3e} rad ({v['steps']} steps)")
     r = s.get("reach")
     if r is not None and r.get("general"):

@@ -118,12 +118,12 @@ def write_outputs(m: Maneuver, pl, uniform, traj, summary: dict, out: OutputDir,
 
 
 def plan_check(m: Maneuver, chk, traj) -> str | None:
-    """Why the plan cannot be trusted, or None: the CVODE check of Eq. 4 along the plan (chk.max_error), the
+    """Why the plan cannot be trusted, or None: the CVODE check of Eq. 3 along the plan (chk.max_error), the
     attitude CVODE reaches at T and the plan's own last sample, each against the requested goal."""
     goal = np.asarray(m.theta_fin, dtype=float)
     miss_sample = float(np.max(np.abs(np.asarray(traj.theta)[-1] - goal)))
     miss_cvode = abs(float(chk.theta0_final) - float(goal[0]))
-    for what, err in (("the CVODE check of Eq. 4 along the plan differs by", float(chk.max_error)),
+    for what, err in (("the CVODE check of Eq. 3 along the plan differs by", float(chk.max_error)),
                       ("the CVODE attitude at T misses the goal theta0 by", miss_cvode),
                       ("the plan's state at T misses the goal by", miss_sample)):
         if not err <= CHECK_TOLERANCE_RAD:
