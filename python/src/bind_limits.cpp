@@ -42,11 +42,7 @@ using ffplan::ErrorCode;
 PyObject* g_module = nullptr;  // ffplan._core (module lifetime)
 const double kInf = std::numeric_limits<double>::infinity();
 
-std::string fmt(double x, const char* f = "%.6g") {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, x);
-  return buf;
-}
+using ffplan_py::fmt;  // convert.hpp
 
 std::string type_name(py::handle obj) { return py::str(py::type::of(obj).attr("__name__")); }
 

@@ -17,16 +17,16 @@ import numpy as np
 import pytest
 
 import ffplan
-from conftest import alpha_eq22
+from conftest import THETA_FIN as G
+from conftest import THETA_IN as S
+from conftest import T, alpha_eq22
 
 D = np.radians
-S, G = D([10, 40, 45]), D([-45, 60, 70])
-T = 10.0
 
 
 @pytest.fixture(scope="module")
-def p():
-    return ffplan.SystemParams.paper_example()
+def p(params):
+    return params
 
 
 @pytest.fixture(scope="module")
