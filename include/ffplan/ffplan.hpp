@@ -34,4 +34,5 @@
 #include "ffplan/plan_request.hpp"
 #include "ffplan/limits.hpp"
 #include "ffplan/time_optimal.hpp"
+#include "ffplan/maneuver.hpp"
 #include "ffplan/version.hpp"

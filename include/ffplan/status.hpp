@@ -57,7 +57,9 @@ enum class ErrorCategory : int {
   X(MarginTooSmall, Infeasible, "the best plan's margin min(1 - |h|) is below the requested min_margin")       \
   X(LimitsInvalid, Input, "an actuator or joint limit is NaN, not > 0, or a joint range has lo >= hi")          \
   X(JointRangeViolated, Infeasible, "the path leaves a joint-angle range: no timing can meet it")                \
-  X(RetimingStalled, Infeasible, "the time-optimal profile needs s_dot = 0 on a whole interval of the path")
+  X(RetimingStalled, Infeasible, "the time-optimal profile needs s_dot = 0 on a whole interval of the path")      \
+  X(SegmentBudget, Infeasible, "no maneuver within the allowed number of segments reaches the goal")            \
+  X(GoalOutsideJointRange, Input, "the start or goal configuration lies outside the joint-angle ranges")
 
 /// Every way an ffplan call can fail. Ok is zero.
 enum class ErrorCode : int {
