@@ -58,6 +58,7 @@ if(TARGET ffplan::verify)
   ffplan_add_test(test_adversarial VERIFY SOURCES cpp/test_adversarial.cpp)
   ffplan_add_test(test_front_door VERIFY SOURCES cpp/test_front_door.cpp)
   ffplan_add_test(test_limits VERIFY SOURCES cpp/test_limits.cpp)
+  ffplan_add_test(test_maneuver VERIFY SOURCES cpp/test_maneuver.cpp)
 endif()
 
 # A translation unit without exceptions or RTTI that uses the whole core (its own main).

@@ -48,7 +48,10 @@ struct Maneuver {
   int lower_bound_segments = 1;                         ///< no maneuver has fewer segments (see plan_maneuver)
 
   /// Configuration i (0: start, n: end).
-  Vector3<Scalar> waypoint(int i) const { return i < n ? seg[i].theta_in : seg[n - 1].theta_fin; }
+  Vector3<Scalar> waypoint(int i) const {
+    if (n < 1 || i <= 0) return theta_in;
+    return i < n ? seg[i].theta_in : seg[n - 1].theta_fin;
+  }
   /// Smallest margin min(1 - |h|) over the segments.
   Scalar margin() const {
     Scalar m = Scalar(1);
@@ -541,7 +544,7 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
           // The attitudes the waypoints actually get: place the candidates again with them.
           Scalar th0 = rq.theta_in(0);
           for (int i = 0; i + 1 < n; ++i) {
-            Scalar l, h;
+            Scalar l = 0, h = 0;
             S.edge_at(i, path, l, h);
             th0 += l + lam * (h - l);
             shift[i + 1] += th0 - theta0_predicted(i + 1, S.at(i + 1, path[i + 1]), shift);
@@ -556,7 +559,7 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
         Vector3<Scalar> ends[kMaxSegments];
         for (int i = 0; i < n; ++i) {
           const detail::MNode<Scalar>& nb = S.at(i + 1, path[i + 1]);
-          Scalar l, h;
+          Scalar l = 0, h = 0;
           S.edge_at(i, path, l, h);
           Vector3<Scalar> nxt(cur(0) + l + lam * (h - l), nb.w, nb.w + nb.q2);
           if (i == n - 1) nxt = goal;

@@ -1,0 +1,284 @@
+// Maneuvers of several segments (maneuver.hpp): every maneuver ends at its goal (CVODE and an
+// independent first-principles integration of zero angular momentum along the sampled joint motion),
+// rests at every junction, holds its joint ranges on a dense grid and never has fewer segments than its
+// reported lower bound; the structure the planner relies on (a segment's attitude interval does not
+// depend on the attitude at its start) is checked against reachable_attitudes(); refusals name their bound.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include <ffplan/ffplan.hpp>
+#include <ffplan/verify.hpp>
+
+#include "support.hpp"
+
+using namespace fftest;
+using ffplan::ErrorCode;
+
+namespace {
+
+const Vec3 kStart(10 * kDeg, 40 * kDeg, 45 * kDeg);  // the paper's example start, q = (30, 5) deg
+
+ffplan::ManeuverRequest<double> request_to(double theta0_fin, double range_deg, int max_segments = 8) {
+  ffplan::ManeuverRequest<double> rq;
+  rq.theta_in = kStart;
+  rq.theta_fin = absolute(theta0_fin, Vec2(30 * kDeg, 5 * kDeg));  // the arm back in its start pose
+  rq.q_lo = Vec2::Constant(-range_deg * kDeg);
+  rq.q_hi = Vec2::Constant(range_deg * kDeg);
+  rq.max_segments = max_segments;
+  return rq;
+}
+
+// theta0 at the end of the maneuver by RK4 on zero angular momentum written from body positions
+// (support.hpp), driven by the maneuver's sampled joint motion q(t), q_dot(t) only.
+double theta0_first_principles(const Params& p, const ffplan::Maneuver<double>& m, int steps_per_segment) {
+  auto rate = [&](double t, double th0) {
+    const auto st = ffplan::evaluate(m, t).value;
+    const Vec3 th = absolute(th0, st.q);
+    const Vec3 rel(0, st.q_dot(0), st.q_dot(0) + st.q_dot(1));
+    return -angular_momentum_fp(p, th, rel) / angular_momentum_fp(p, th, Vec3(1, 1, 1));
+  };
+  double th0 = m.theta_in(0);
+  for (int s = 0; s < m.n; ++s) {
+    const double h = (m.t0[s + 1] - m.t0[s]) / steps_per_segment;
+    for (int i = 0; i < steps_per_segment; ++i) {
+      const double t = m.t0[s] + i * h;
+      const double k1 = rate(t, th0), k2 = rate(t + h / 2, th0 + h / 2 * k1), k3 = rate(t + h / 2, th0 + h / 2 * k2),
+                   k4 = rate(t + h, th0 + h * k3);
+      th0 += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+  }
+  return th0;
+}
+
+double wrap_pi(double x) { return std::remainder(x, 2 * kPi); }
+
+// Everything a maneuver must satisfy, from independent computations.
+void check_maneuver(const Params& p, const ffplan::ManeuverRequest<double>& rq, const ffplan::Maneuver<double>& m,
+                    const ffplan::ManeuverReport<double>& rep, bool integrate) {
+  REQUIRE(m.valid);
+  REQUIRE(m.n >= 1);
+  REQUIRE(m.n <= rq.max_segments);
+  REQUIRE(m.n >= rep.lower_bound_segments);
+  REQUIRE(m.lower_bound_segments == rep.lower_bound_segments);
+  // The end: the goal's joints exactly, its attitude modulo 2 pi (exactly without wrap).
+  const auto end = ffplan::evaluate(m, m.T).value;
+  const Vec2 dq = end.q - ffplan::relative_angles(rq.theta_fin);
+  REQUIRE(dq.cwiseAbs().maxCoeff() < 1e-9);
+  if (rq.wrap) REQUIRE(std::fabs(wrap_pi(end.theta(0) - rq.theta_fin(0))) < 1e-9);
+  else REQUIRE(std::fabs(end.theta(0) - rq.theta_fin(0)) < 1e-9);
+  REQUIRE((m.waypoint(0) - rq.theta_in).cwiseAbs().maxCoeff() < 1e-12);
+  // Rest at every junction (and at both ends), and continuity across it.
+  for (int i = 0; i <= m.n; ++i) {
+    const auto st = ffplan::evaluate(m, m.t0[i]).value;
+    REQUIRE(st.theta_dot.cwiseAbs().maxCoeff() < 1e-12);
+    REQUIRE(st.q_ddot.cwiseAbs().maxCoeff() < 1e-9);
+    if (i > 0 && i < m.n) {
+      const auto before = ffplan::evaluate(m, m.t0[i] - 1e-9).value;
+      REQUIRE((before.theta - st.theta).cwiseAbs().maxCoeff() < 1e-9);
+      REQUIRE((st.theta - m.waypoint(i)).cwiseAbs().maxCoeff() < 1e-12);
+    }
+  }
+  // Joint ranges on a dense grid of the whole maneuver.
+  const int N = 20000;
+  for (int i = 0; i <= N; ++i) {
+    const auto st = ffplan::evaluate(m, m.T * i / N).value;
+    for (int j = 0; j < 2; ++j) {
+      INFO("t = " << m.T * i / N << " joint " << j << " q = " << st.q(j) / kDeg << " deg");
+      REQUIRE(st.q(j) >= rq.q_lo(j) - 1e-9);
+      REQUIRE(st.q(j) <= rq.q_hi(j) + 1e-9);
+    }
+  }
+  if (!integrate) return;
+  // CVODE on Eq. 3 against the reached goal (maneuvers last minutes and turn by radians: tight tolerances).
+  ffplan::VerifyOptions vo;
+  vo.rtol = 1e-12;
+  vo.atol = 1e-14;
+  vo.max_steps = 2000000;
+  const auto vc = ffplan::verify_attitude(m, vo);
+  REQUIRE(vc.ok());
+  CHECK(vc.value.goal_error < 1e-8);
+  CHECK(vc.value.joint_goal_error < 1e-9);
+  // First principles: body positions, zero angular momentum, RK4.
+  const double th0 = theta0_first_principles(p, m, 1500);
+  CHECK(std::fabs(th0 - m.theta_fin(0)) < 1e-6);
+  std::printf("  %d segments, T = %.1f s: CVODE goal error %.2e rad, first-principles RK4 %.2e rad\n", m.n, m.T,
+              vc.value.goal_error, std::fabs(th0 - m.theta_fin(0)));
+}
+
+}  // namespace
+
+TEST_CASE("maneuver: a segment's attitude interval does not depend on the attitude at its start", "[maneuver]") {
+  const Params p = Params::paper_example();
+  const Vec3 goal_joints(0, 60 * kDeg, 70 * kDeg);
+  const auto r0 = ffplan::reachable_attitudes(p, kStart, goal_joints(1), goal_joints(2), ffplan::B4Bounds<double>::unbounded());
+  REQUIRE(r0.ok());
+  REQUIRE_FALSE(r0.value.empty);
+  for (double shift : {-2.5, 0.7, 3.0}) {
+    const Vec3 s = kStart + Vec3(shift, 0, 0);
+    const auto r = ffplan::reachable_attitudes(p, s, goal_joints(1), goal_joints(2), ffplan::B4Bounds<double>::unbounded());
+    REQUIRE(r.ok());
+    CHECK(std::fabs((r.value.lo - shift) - r0.value.lo) < 1e-9);
+    CHECK(std::fabs((r.value.hi - shift) - r0.value.hi) < 1e-9);
+  }
+  // And mean(h) over the path (the quantity the planner tabulates) depends on the end values of h only:
+  // the same end values of h with another travel of w give the same interval of mean(h).
+  const auto a = ffplan::cm_coefficients(p).value;
+  double lo1, hi1, lo2, hi2;
+  REQUIRE(ffplan::detail::mean_h_interval_uncached(p, a, 0.3, -0.6, lo1, hi1));
+  Params q = p;
+  q.m(0) = 7.0;  // another robot: the set is the same
+  REQUIRE(ffplan::detail::mean_h_interval_uncached(q, ffplan::cm_coefficients(q).value, 0.3, -0.6, lo2, hi2));
+  CHECK(std::fabs(lo1 - lo2) < 1e-9);
+  CHECK(std::fabs(hi1 - hi2) < 1e-9);
+  CHECK(lo1 > -1.0);
+  CHECK(hi1 < 1.0);
+}
+
+TEST_CASE("maneuver: the paper's start, arm back in its start pose, verified end to end", "[maneuver]") {
+  const Params p = Params::paper_example();
+  const auto model = ffplan::make_model(p).value;
+  // The case: the single quartic segment cannot leave (-85.93, -43.05) deg with the arm at (60, 70).
+  for (double deg = -180; deg < 180; deg += 45) {
+    for (double range : {170.0, 150.0}) {
+      const auto rq = request_to((deg + 7) * kDeg, range);
+      ffplan::ManeuverReport<double> rep;
+      const auto m = ffplan::plan_maneuver(model, rq, &rep);
+      INFO("theta0_fin = " << deg + 7 << " deg, range +-" << range << " deg: " << m.message());
+      if (!m) {
+        // Only the segment budget may refuse a goal inside the ranges.
+        REQUIRE((m.code() == ErrorCode::SegmentBudget || m.code() == ErrorCode::JointRangeViolated));
+        continue;
+      }
+      check_maneuver(p, rq, m.value, rep, true);
+    }
+  }
+}
+
+TEST_CASE("maneuver: every final attitude on a 1 deg grid, |q| <= 170 deg, at most 8 segments", "[maneuver][sweep]") {
+  const Params p = Params::paper_example();
+  const auto model = ffplan::make_model(p).value;
+  std::map<int, int> hist;
+  for (int deg = -180; deg < 180; ++deg) {
+    const auto rq = request_to(deg * kDeg, 170.0);
+    ffplan::ManeuverReport<double> rep;
+    const auto m = ffplan::plan_maneuver(model, rq, &rep);
+    INFO("theta0_fin = " << deg << " deg: " << m.message());
+    REQUIRE(m.ok());
+    REQUIRE(m.value.n >= rep.lower_bound_segments);
+    const auto end = ffplan::evaluate(m.value, m.value.T).value;
+    REQUIRE(std::fabs(wrap_pi(end.theta(0) - rq.theta_fin(0))) < 1e-9);
+    REQUIRE((end.q - Vec2(30 * kDeg, 5 * kDeg)).cwiseAbs().maxCoeff() < 1e-9);
+    ++hist[m.value.n];
+  }
+  for (const auto& kv : hist) std::printf("segments %d: %d attitudes\n", kv.first, kv.second);
+}
+
+TEST_CASE("maneuver: wrap=false reaches the exact attitude, not just modulo 2 pi", "[maneuver]") {
+  const Params p = Params::paper_example();
+  const auto model = ffplan::make_model(p).value;
+  auto rq = request_to(370 * kDeg, 170.0);
+  rq.wrap = false;
+  ffplan::ManeuverReport<double> rep;
+  const auto m = ffplan::plan_maneuver(model, rq, &rep);
+  if (m) {
+    REQUIRE(m.value.turns == 0);
+    check_maneuver(p, rq, m.value, rep, false);
+  } else {
+    REQUIRE(m.code() == ErrorCode::SegmentBudget);
+  }
+  rq.wrap = true;
+  const auto mw = ffplan::plan_maneuver(model, rq, &rep);
+  REQUIRE(mw.ok());
+  REQUIRE(mw.value.turns == -1);  // 370 deg is 10 deg, one turn down
+  if (m) REQUIRE(mw.value.n <= m.value.n);
+  check_maneuver(p, rq, mw.value, rep, false);
+}
+
+TEST_CASE("maneuver: the lower bound is a bound: budgets below it are refused with SegmentBudget", "[maneuver]") {
+  const Params p = Params::paper_example();
+  const auto model = ffplan::make_model(p).value;
+  int far_refused = 0;
+  for (double deg : {120.0, 150.0, -150.0, 175.0}) {
+    auto rq = request_to(deg * kDeg, 120.0, 8);
+    ffplan::ManeuverReport<double> rep;
+    const auto m = ffplan::plan_maneuver(model, rq, &rep);
+    INFO("deg " << deg << ": " << m.message());
+    const int lb = rep.lower_bound_segments;
+    REQUIRE(lb >= 1);
+    if (m) REQUIRE(m.value.n >= lb);
+    if (lb > 1) {
+      rq.max_segments = lb - 1;
+      const auto r = ffplan::plan_maneuver(model, rq, &rep);
+      REQUIRE(r.code() == ErrorCode::SegmentBudget);
+      REQUIRE(r.category() == ffplan::ErrorCategory::Infeasible);
+      ++far_refused;
+    }
+  }
+  REQUIRE(far_refused > 0);
+  // One segment of the paper's kind cannot turn the spacecraft by 150 deg with the arm back in place.
+  auto rq = request_to(160 * kDeg, 170.0, 1);
+  const auto r = ffplan::plan_maneuver(model, rq);
+  REQUIRE(r.code() == ErrorCode::SegmentBudget);
+}
+
+TEST_CASE("maneuver: refusals name what blocks", "[maneuver][errors]") {
+  const Params p = Params::paper_example();
+  const auto model = ffplan::make_model(p).value;
+  auto rq = request_to(50 * kDeg, 170.0);
+  rq.max_segments = 0;
+  REQUIRE(ffplan::plan_maneuver(model, rq).code() == ErrorCode::OptionInvalid);
+  rq.max_segments = 9;
+  REQUIRE(ffplan::plan_maneuver(model, rq).code() == ErrorCode::OptionInvalid);
+  rq = request_to(50 * kDeg, 20.0);  // q1 = 30 deg is outside +-20 deg
+  const auto out = ffplan::plan_maneuver(model, rq);
+  REQUIRE(out.code() == ErrorCode::GoalOutsideJointRange);
+  REQUIRE(out.category() == ffplan::ErrorCategory::Input);
+  REQUIRE(out.status.index == 0);
+  rq = request_to(50 * kDeg, 170.0);
+  rq.theta_fin = absolute(50 * kDeg, Vec2(30 * kDeg, -5 * kDeg));  // the mirror branch
+  REQUIRE(ffplan::plan_maneuver(model, rq).code() == ErrorCode::DifferentBranches);
+  rq = request_to(50 * kDeg, 170.0);
+  rq.q_lo(1) = 1.0;
+  rq.q_hi(1) = 0.5;
+  REQUIRE(ffplan::plan_maneuver(model, rq).code() == ErrorCode::LimitsInvalid);
+  rq = request_to(50 * kDeg, 170.0);
+  rq.theta_fin(0) = std::nan("");
+  REQUIRE(ffplan::plan_maneuver(model, rq).code() == ErrorCode::AngleNotFinite);
+  rq = request_to(50 * kDeg, 170.0);
+  rq.T = 1e12;
+  REQUIRE(ffplan::plan_maneuver(model, rq).code() == ErrorCode::DurationInvalid);
+  Params off = p;
+  off.r(0) = 0.3;
+  const auto r = ffplan::plan_maneuver(ffplan::make_model(off).value, request_to(50 * kDeg, 170.0));
+  REQUIRE(r.code() == ErrorCode::MethodInvalid);
+  REQUIRE(std::string(r.message()).find("CM mount") != std::string::npos);
+}
+
+TEST_CASE("maneuver: a given total T is split over the segments; default pace is the paper's", "[maneuver]") {
+  const Params p = Params::paper_example();
+  const auto model = ffplan::make_model(p).value;
+  auto rq = request_to(60 * kDeg, 170.0);
+  rq.T = 42.0;
+  const auto m = ffplan::plan_maneuver(model, rq);
+  REQUIRE(m.ok());
+  REQUIRE(m.value.T == Approx(42.0).epsilon(1e-12));
+  double sum = 0;
+  for (int i = 0; i < m.value.n; ++i) sum += m.value.seg[i].T;
+  REQUIRE(sum == Approx(42.0).epsilon(1e-12));
+  // The paper's own maneuver as a one-segment request: 10 s for its 80 deg of joint travel.
+  ffplan::ManeuverRequest<double> one;
+  one.theta_in = kStart;
+  one.theta_fin = Vec3(-45 * kDeg, 60 * kDeg, 70 * kDeg);  // Section IV
+  one.max_segments = 1;
+  const auto m1 = ffplan::plan_maneuver(model, one);
+  REQUIRE(m1.ok());
+  REQUIRE(m1.value.n == 1);
+  REQUIRE(m1.value.T == Approx(10.0).epsilon(1e-9));
+  // Assembling refuses segments that do not chain.
+  ffplan::Plan<double> two[2] = {m1.value.seg[0], m1.value.seg[0]};
+  REQUIRE(ffplan::assemble_maneuver(two, 2).code() == ErrorCode::OptionInvalid);
+  REQUIRE(ffplan::evaluate(ffplan::Maneuver<double>{}, 0.0).code() == ErrorCode::PlanInvalid);
+}
