@@ -18,7 +18,7 @@ endif()
 
 pybind11_add_module(_core MODULE src/module.cpp src/bind_params.cpp src/bind_dynamics.cpp src/bind_transform.cpp
   src/bind_planner.cpp src/bind_verify.cpp src/bind_reachability.cpp src/bind_simulate.cpp
-  src/bind_limits.cpp)
+  src/bind_limits.cpp src/bind_maneuver.cpp)
 target_link_libraries(_core PRIVATE ffplan::verify)
 target_compile_options(_core PRIVATE -Wall -Wextra)
 

@@ -54,6 +54,8 @@ class ErrorCode(enum.StrEnum):
     LimitsInvalid = "LimitsInvalid"
     JointRangeViolated = "JointRangeViolated"
     RetimingStalled = "RetimingStalled"
+    SegmentBudget = "SegmentBudget"
+    GoalOutsideJointRange = "GoalOutsideJointRange"
 
 
 class ErrorCategory(enum.StrEnum):
@@ -329,8 +331,8 @@ def plan(
 ) -> Plan | GeneralPlan:
     """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError."""
 def verify_attitude(
-    params: SystemParams | Plan | GeneralPlan,
-    plan: Plan | GeneralPlan | None = None,
+    params: SystemParams | Plan | GeneralPlan | Maneuver,
+    plan: Plan | GeneralPlan | Maneuver | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
     n_check: int = 1001,
@@ -544,7 +546,7 @@ def max_margin_shape(
     """(shape, margin) for u(w) of the given degree (Eqs. 27, 31); raises PlanningError."""
 def simulate(
     params: SystemParams,
-    plan: Plan | GeneralPlan,
+    plan: Plan | GeneralPlan | Maneuver,
     true_params: SystemParams | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
@@ -657,3 +659,42 @@ def retime(
     plan: Plan, limits: Limits, method: str = "time_optimal", n_knots: int = 1001, window: float | None = None
 ) -> RetimedPlan:
     """The plan's path with a time-optimal (TOPP-RA), smoothed or minimum-duration quintic law under limits."""
+
+
+class Maneuver:
+    """Several rest-to-rest segments (Plans of Eqs. 17, 28-31), at rest at every junction. Made by plan_maneuver()."""
+    @property
+    def segments(self) -> list[Plan]: ...
+    @property
+    def waypoints(self) -> NDArray[np.float64]: ...
+    @property
+    def segment_times(self) -> NDArray[np.float64]: ...
+    @property
+    def T(self) -> float: ...
+    @property
+    def theta_in(self) -> NDArray[np.float64]: ...
+    @property
+    def theta_fin(self) -> NDArray[np.float64]: ...
+    @property
+    def turns(self) -> int: ...
+    @property
+    def lower_bound_segments(self) -> int: ...
+    @property
+    def margin(self) -> float: ...
+    @property
+    def params(self) -> SystemParams: ...
+    def sample(self, t: ArrayLike) -> Trajectory:
+        """State at times t, fields as Plan.sample (Eq. 26; torques by Eq. 1)."""
+    def __len__(self) -> int: ...
+
+def plan_maneuver(
+    params: SystemParams,
+    theta_in: ArrayLike,
+    theta_fin: ArrayLike,
+    *,
+    q_range: ArrayLike | None = None,
+    max_segments: int = 4,
+    T: float | None = None,
+    wrap: bool = True,
+) -> Maneuver:
+    """A maneuver of the fewest rest-to-rest segments (CM mount; Eqs. 7, 25a) to any attitude within joint ranges."""

@@ -62,9 +62,12 @@ void bind_simulate(py::module_& m) {
       [](const Params& p, py::object plan_obj, py::object true_obj, double rtol, double atol, int n_out, bool full_model,
          long max_steps, py::object start_obj) {
         const bool is_cm_plan = py::isinstance<PlanD>(plan_obj);
-        if (!is_cm_plan && !py::isinstance<GeneralPlanPy>(plan_obj)) throw py::type_error(plan_type_message(plan_obj));
-        const Params& plan_params =
-            is_cm_plan ? plan_obj.cast<const PlanD&>().params : plan_obj.cast<const GeneralPlanPy&>().pl.params;
+        const bool is_maneuver = py::isinstance<ffplan::Maneuver<double>>(plan_obj);
+        if (!is_cm_plan && !is_maneuver && !py::isinstance<GeneralPlanPy>(plan_obj))
+          throw py::type_error(plan_type_message(plan_obj));
+        const Params& plan_params = is_cm_plan    ? plan_obj.cast<const PlanD&>().params
+                                    : is_maneuver ? plan_obj.cast<const ffplan::Maneuver<double>&>().params
+                                                  : plan_obj.cast<const GeneralPlanPy&>().pl.params;
         check_plan_params(&p, plan_params);
         if (!true_obj.is_none() && !py::isinstance<Params>(true_obj))
           throw py::type_error("true_params must be a SystemParams or None; got " +
@@ -86,6 +89,10 @@ void bind_simulate(py::module_& m) {
           const PlanD& pl = plan_obj.cast<const PlanD&>();
           py::gil_scoped_release release;
           r = ffplan::simulate(pl, tp, opt);
+        } else if (is_maneuver) {
+          const auto& mv = plan_obj.cast<const ffplan::Maneuver<double>&>();
+          py::gil_scoped_release release;
+          r = ffplan::simulate(mv, tp, opt);
         } else {
           const GeneralPlanD& pl = plan_obj.cast<const GeneralPlanPy&>().pl;
           py::gil_scoped_release release;
@@ -120,7 +127,7 @@ void bind_simulate(py::module_& m) {
       "the reduced dynamics H(q) q_ddot + C q_dot = tau (Eq. 1, App. A) with theta0 from zero momentum (Eq. 3),\n"
       "and, if full_model, the full three-body equations of motion written from the bodies' positions. n_out\n"
       "uniform output times on [0, T] (2..1e6); max_steps bounds each model's whole integration; Ctrl-C\n"
-      "interrupts. plan: a Plan or a GeneralPlan (any mount point). Returns a Simulation.\n"
+      "interrupts. plan: a Plan, a GeneralPlan (any mount point) or a Maneuver. Returns a Simulation.\n"
       "Raises FfplanError (ParamsMismatch when params is not plan.params, ToleranceInvalid, OptionInvalid,\n"
       "WorkLimit, SolverFailure) or TypeError (plan of another type).");
 }

@@ -51,6 +51,11 @@ void bind_verify(py::module_& m) {
       check_plan_params(p, pl.params);
       py::gil_scoped_release release;
       r = ffplan::verify_attitude(pl, opt);
+    } else if (py::isinstance<ffplan::Maneuver<double>>(plan_obj)) {
+      const auto& mv = plan_obj.cast<const ffplan::Maneuver<double>&>();
+      check_plan_params(p, mv.params);
+      py::gil_scoped_release release;
+      r = ffplan::verify_attitude(mv, opt);
     } else {
       throw py::type_error(plan_type_message(plan_obj));
     }
@@ -62,7 +67,7 @@ void bind_verify(py::module_& m) {
       "(D > 0 for every configuration and mount point, so the check is regular everywhere), and compares with the\n"
       "plan's theta0(t) (Eq. 26a; for a GeneralPlan its Newton or quadrature theta0) at n_check uniform times and\n"
       "with the requested goal (goal_error, joint_goal_error). Call verify_attitude(plan) or\n"
-      "verify_attitude(params, plan) (plan: a Plan or a GeneralPlan); params, if given,\n"
+      "verify_attitude(params, plan) (plan: a Plan, a GeneralPlan or a Maneuver); params, if given,\n"
       "must be plan.params (a model mismatch is a question for simulate(true_params=...)). max_steps bounds the\n"
       "whole integration; Ctrl-C interrupts it. Returns an AttitudeCheck; FfplanError (ParamsMismatch,\n"
       "ToleranceInvalid, OptionInvalid, WorkLimit, SolverFailure).";

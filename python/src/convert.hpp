@@ -458,7 +458,7 @@ inline std::string general_plan_repr(const GeneralPlanPy& g) {
 // 7. verify (verify.hpp)
 // ---------------------------------------------------------------------------------------------
 inline std::string plan_type_message(py::handle obj) {
-  return "plan must be a Plan or a GeneralPlan (made by ffplan.plan()); got " +
+  return "plan must be a Plan or a GeneralPlan (made by ffplan.plan()) or a Maneuver (ffplan.plan_maneuver()); got " +
          std::string(py::str(py::type::of(obj).attr("__name__")));
 }
 

@@ -13,6 +13,7 @@ void bind_general_plan(py::module_& m);
 void bind_verify(py::module_& m);
 void bind_reachability(py::module_& m);
 void bind_simulate(py::module_& m);
+void bind_maneuver(py::module_& m);
 }  // namespace ffplan_py
 
 using namespace ffplan_py;
@@ -73,5 +74,6 @@ PYBIND11_MODULE(_core, m) {
   bind_reachability(m);
   bind_simulate(m);
   bind_limits(m);
+  bind_maneuver(m);
 }
 
