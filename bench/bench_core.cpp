@@ -225,5 +225,89 @@ int main() {
     row("retime_time_optimal() 1001 knots", t_topp, "minimum_duration() (quintic, closed form)", t_md, note);
     row("retime_time_optimal() 1001 knots", t_topp, "8001 evaluate_path() calls", t_path);
   }
+
+  // 7. A maneuver of several segments (maneuver.hpp): the paper's start, the arm back in its start pose
+  //    (q1, q2) = (30, 5) deg, |q1|, |q2| <= 170 deg, final attitude 60 deg (3 segments), against a brute-force
+  //    waypoint search: every waypoint pair on a 24 x 2 grid (theta1 over +-pi about the start, h = +-0.9),
+  //    each segment's interval from reachable_attitudes() (exact), fewest segments first, up to 3.
+  {
+    const auto model = make_model(p).value;
+    ManeuverRequest<double> rq;
+    rq.theta_in = a;
+    rq.theta_fin = Vector3<double>(60 * d, 90 * d, 95 * d);
+    rq.q_lo << -170 * d, -170 * d;
+    rq.q_hi << 170 * d, 170 * d;
+    rq.max_segments = 8;
+    const auto t_cold0 = Clock::now();
+    const auto first = plan_maneuver(model, rq);
+    const double t_cold = std::chrono::duration<double>(Clock::now() - t_cold0).count();
+    const double t_warm = median_time([&] { g_sink = g_sink + plan_maneuver(model, rq).value.T; }, 7);
+    auto brute = [&](int& n_found) {
+      const int G = 24, NW = 2 * G;
+      Vector3<double> wp[NW];
+      for (int lev = 0; lev < 2; ++lev)
+        for (int j = 0; j < G; ++j) {
+          const double w = a(1) - pi<double>() + 2 * pi<double>() * j / (G - 1);
+          const double q2 = std::acos(lev == 0 ? 0.9 : -0.9);
+          wp[lev * G + j] = Vector3<double>(0, w, w + q2);
+        }
+      auto interval = [&](const Vector3<double>& x, const Vector3<double>& y, double& lo, double& hi) {
+        const auto r = reachable_attitudes(p, x, y(1), y(2), B4Bounds<double>::unbounded());
+        if (!r || r.value.empty) return false;
+        lo = r.value.lo - x(0);
+        hi = r.value.hi - x(0);
+        return true;
+      };
+      const double target = rq.theta_fin(0) - a(0);
+      Limits<double> lim;
+      lim.q_lo = rq.q_lo;
+      lim.q_hi = rq.q_hi;
+      // A candidate chain counts only if its plans (each segment at the same place lam of its interval, b4 by
+      // maximum margin) keep the joint ranges (check_joint_ranges).
+      auto feasible = [&](const Vector3<double>* chain, int n) {
+        double lo[3], hi[3], sl = 0, sh = 0;
+        for (int i = 0; i < n; ++i) {
+          if (!interval(chain[i], chain[i + 1], lo[i], hi[i])) return false;
+          sl += lo[i];
+          sh += hi[i];
+        }
+        if (!(sl < target && target < sh)) return false;
+        const double lam = (target - sl) / (sh - sl);
+        Vector3<double> cur = a;
+        for (int i = 0; i < n; ++i) {
+          Vector3<double> nxt = chain[i + 1];
+          nxt(0) = i + 1 == n ? rq.theta_fin(0) : cur(0) + lo[i] + lam * (hi[i] - lo[i]);
+          const auto pl = plan_max_margin(p, cur, nxt, 10.0);
+          if (!pl || !check_joint_ranges(pl.value, lim)) return false;
+          cur = pl.value.theta_fin;
+        }
+        return true;
+      };
+      n_found = 0;
+      Vector3<double> chain[4] = {a, rq.theta_fin, rq.theta_fin, rq.theta_fin};
+      if (feasible(chain, 1)) return (n_found = 1);
+      for (int i = 0; i < NW; ++i) {
+        chain[1] = wp[i];
+        chain[2] = rq.theta_fin;
+        if (feasible(chain, 2)) return (n_found = 2);
+      }
+      for (int i = 0; i < NW; ++i)
+        for (int j = 0; j < NW; ++j) {
+          if (i == j) continue;
+          chain[1] = wp[i];
+          chain[2] = wp[j];
+          chain[3] = rq.theta_fin;
+          if (feasible(chain, 3)) return (n_found = 3);
+        }
+      return 0;
+    };
+    int n_brute = 0;
+    const auto t_b0 = Clock::now();
+    brute(n_brute);
+    const double t_brute = std::chrono::duration<double>(Clock::now() - t_b0).count();
+    std::snprintf(note, sizeof note, "%d segments (brute force: %d); first call %.2f ms (mean(h) table cold)",
+                  first.ok() ? first.value.n : 0, n_brute, t_cold * 1e3);
+    row("plan_maneuver() to 60 deg, |q| <= 170 deg", t_warm, "brute-force waypoints, reachable_attitudes()", t_brute, note);
+  }
   return 0;
 }
