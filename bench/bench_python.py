@@ -219,5 +219,75 @@ def main():
     row(f"ffplan.joint_torques ({n} states, Eq. 1)", t_ff, "Pinocchio RNEA + free-floating base", t_pin,
         f"(agree to {np.abs(tp - tf).max():.1e} N m)")
 
+    bench_maneuver()
+
+
+def bench_maneuver():
+    """plan_maneuver() through the binding against a brute-force waypoint search written in Python: every
+    waypoint (pair) on a 24 x 2 grid, each segment's interval from ffplan.reachable_attitudes() (exact),
+    fewest segments first, each candidate planned and its joint ranges sampled (2001 points per segment)."""
+    goal = np.array([60.0, 90.0, 95.0]) * DEG
+    rng = np.array([[-170.0, 170.0], [-170.0, 170.0]]) * DEG
+    man = ffplan.plan_maneuver(P, A, goal, q_range=rng, max_segments=8)
+    t_ff = median_time(lambda: ffplan.plan_maneuver(P, A, goal, q_range=rng, max_segments=8), reps=7)
+    wps = [np.array([0.0, w, w + np.arccos(h)]) for h in (0.9, -0.9)
+           for w in A[1] + np.linspace(-np.pi, np.pi, 24)]
+    bounds = (-np.inf, np.inf)
+
+    def interval(x, y):
+        try:
+            r = ffplan.reachable_attitudes(P, x, y[1], y[2], b4_bounds=bounds)
+        except ffplan.FfplanError:  # theta1 does not move between these two
+            return None
+        return None if r is None else (r.lo - x[0], r.hi - x[0])
+
+    def brute():
+        target = goal[0] - A[0]
+        memo = {}
+
+        def iv(i, j, x, y):
+            if (i, j) not in memo:
+                memo[i, j] = interval(x, y)
+            return memo[i, j]
+
+        def feasible(ids, chain):
+            ivs = [iv(ids[k], ids[k + 1], chain[k], chain[k + 1]) for k in range(len(chain) - 1)]
+            if any(r is None for r in ivs):
+                return False
+            lo, hi = sum(r[0] for r in ivs), sum(r[1] for r in ivs)
+            if not lo < target < hi:
+                return False
+            lam, cur = (target - lo) / (hi - lo), A
+            for k, r in enumerate(ivs):  # plans at the same place lam of each interval, q ranges sampled
+                nxt = chain[k + 1].copy()
+                nxt[0] = goal[0] if k == len(ivs) - 1 else cur[0] + r[0] + lam * (r[1] - r[0])
+                try:
+                    pl = ffplan.plan(P, cur, nxt, 10.0, b4=None)
+                except ffplan.PlanningError:
+                    return False
+                q = pl.sample(np.linspace(0, 10.0, 2001)).q
+                if q.min() < rng[0, 0] or q.max() > rng[0, 1]:
+                    return False
+                cur = pl.theta_fin
+            return True
+
+        if feasible([-1, -2], [A, goal]):
+            return 1
+        for i, w in enumerate(wps):
+            if feasible([-1, i, -2], [A, w, goal]):
+                return 2
+        for i, w in enumerate(wps):
+            for j, v in enumerate(wps):
+                if i != j and feasible([-1, i, j, -2], [A, w, v, goal]):
+                    return 3
+        return 0
+
+    t0 = time.perf_counter()
+    n_brute = brute()
+    t_brute = time.perf_counter() - t0
+    row("ffplan.plan_maneuver() to 60 deg, |q|<=170", t_ff, "Python brute force, reachable_attitudes()", t_brute,
+        f"({len(man.segments)} segments; brute force: {n_brute})")
+
+
 if __name__ == "__main__":
     main()
