@@ -509,6 +509,7 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
       const Scalar pads[3] = {Scalar(0.03), Scalar(0.1), Scalar(0.2)};
       for (int dir = 1; dir >= -1; dir -= 2)
       for (int ip = 0; ip < 3; ++ip) {
+        // Without a chain containing the goal on the widest grid, narrower grids have none either.
         int path[kMaxSegments + 1];
         Scalar shift[kMaxSegments + 1], lam = 0;
         for (int layer = 0; layer <= n; ++layer) shift[layer] = D_of(k) / a.alpha0 * Scalar(layer) / Scalar(n);
@@ -516,7 +517,10 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
         for (int it = 0; it < 3; ++it) {
           place(n, pads[ip], shift);
           found = detail::best_path(S, dir, path) && lam_of(path, lam) && lam > Scalar(0) && lam < Scalar(1);
-          if (!found) break;
+          if (!found) {
+            if (ip == 0 && it == 0) ip = 3;  // leave the pads of this direction
+            break;
+          }
           // Refine: move waypoints towards shorter joint travel while the goal stays well inside the sum.
           for (int pass = 0; pass < 4 * detail::kManeuverGrid; ++pass) {
             bool moved = false;
