@@ -513,8 +513,78 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
         int path[kMaxSegments + 1];
         Scalar shift[kMaxSegments + 1], lam = 0;
         for (int layer = 0; layer <= n; ++layer) shift[layer] = D_of(k) / a.alpha0 * Scalar(layer) / Scalar(n);
-        bool found = false;
-        for (int it = 0; it < 3; ++it) {
+        // Build the segments: each at the same relative place lam of its interval; false if a check fails.
+        auto attempt = [&]() -> bool {
+          // Build the segments: each at the same relative place lam of its interval.
+          Plan<Scalar> segs[kMaxSegments];
+          Vector3<Scalar> cur = rq.theta_in;
+          Scalar travel[kMaxSegments], total_travel = 0;
+          Vector3<Scalar> ends[kMaxSegments];
+          for (int i = 0; i < n; ++i) {
+            const detail::MNode<Scalar>& nb = S.at(i + 1, path[i + 1]);
+            Scalar l = 0, h = 0;
+            S.edge_at(i, path, l, h);
+            Vector3<Scalar> nxt(cur(0) + l + lam * (h - l), nb.w, nb.w + nb.q2);
+            if (i == n - 1) nxt = goal;
+            ends[i] = nxt;
+            const Vector2<Scalar> dq = relative_angles(nxt) - relative_angles(cur);
+            Scalar tr = fabs(dq(0)) + fabs(dq(1));
+            if (fabs(nxt(1) - cur(1)) > tr) tr = fabs(nxt(1) - cur(1));
+            travel[i] = tr;
+            total_travel += tr;
+            cur = nxt;
+          }
+          bool ok = true;
+          for (int i = 0; i + 1 < n && ok; ++i) {  // the waypoints themselves inside the q1 range
+            const Scalar q1 = ends[i](1) - ends[i](0);
+            ok = q1 >= rq.q_lo(0) && q1 <= rq.q_hi(0);
+          }
+          if (!ok) {
+            ++rep.rejected_q1;
+            last_fail = ErrorCode::JointRangeViolated;
+            return false;
+          }
+          cur = rq.theta_in;
+          for (int i = 0; i < n && ok; ++i) {
+            Scalar Ti = rq.T > Scalar(0) ? rq.T * travel[i] / total_travel : Scalar(kManeuverPace) * travel[i];
+            if (Ti < Scalar(kMinDuration)) Ti = Scalar(kMinDuration);
+            const auto r = detail::band_segment(model.params, cur, ends[i], Ti, S.mid);
+            if (!r) {
+              ok = false;
+              last_fail = r.code();
+              break;
+            }
+            segs[i] = r.value;
+            cur = r.value.theta_fin;
+          }
+          if (!ok) return false;
+          ++rep.candidates;
+          if (has_range) {
+            // q2 exactly (the plan's exact h range inside the band), q1 on 257 points of each path.
+            for (int i = 0; i < n && ok; ++i)
+              ok = segs[i].h_range.min >= S.mid - S.half && segs[i].h_range.max <= S.mid + S.half &&
+                   detail::q1_within(segs[i], rq.q_lo(0), rq.q_hi(0), 256);
+            if (!ok) {
+              ++rep.rejected_q1;
+              last_fail = ErrorCode::JointRangeViolated;
+              return false;
+            }
+          }
+          auto m = assemble_maneuver(segs, n, lb, k);
+          if (!m) return false;
+          const Scalar mg = m.value.margin();
+          const bool better = !best.valid || mg > best_margin + Scalar(0.02) ||
+                              (mg > best_margin - Scalar(0.02) && total_travel < best_travel);
+          if (better) {
+            best = m.value;
+            best_margin = mg;
+            best_travel = total_travel;
+            best_lambda = lam;
+          }
+          return true;
+        };
+        bool found = false, done = false;
+        for (int it = 0; it < 6 && !done; ++it) {
           place(n, pads[ip], shift);
           found = detail::best_path(S, dir, path) && lam_of(path, lam) && lam > Scalar(0) && lam < Scalar(1);
           if (!found) {
@@ -544,7 +614,10 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
             if (!moved) break;
           }
           found = lam_of(path, lam) && lam > Scalar(0) && lam < Scalar(1);
-          if (!found || it == 2 || n == 1) break;
+          if (!found) break;
+          any_geometric = true;
+          done = attempt();
+          if (done || n == 1) break;
           // The attitudes the waypoints actually get: place the candidates again with them.
           Scalar th0 = rq.theta_in(0);
           for (int i = 0; i + 1 < n; ++i) {
@@ -554,75 +627,7 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
             shift[i + 1] += th0 - theta0_predicted(i + 1, S.at(i + 1, path[i + 1]), shift);
           }
         }
-        if (!found) continue;
-        any_geometric = true;
-        // Build the segments: each at the same relative place lam of its interval.
-        Plan<Scalar> segs[kMaxSegments];
-        Vector3<Scalar> cur = rq.theta_in;
-        Scalar travel[kMaxSegments], total_travel = 0;
-        Vector3<Scalar> ends[kMaxSegments];
-        for (int i = 0; i < n; ++i) {
-          const detail::MNode<Scalar>& nb = S.at(i + 1, path[i + 1]);
-          Scalar l = 0, h = 0;
-          S.edge_at(i, path, l, h);
-          Vector3<Scalar> nxt(cur(0) + l + lam * (h - l), nb.w, nb.w + nb.q2);
-          if (i == n - 1) nxt = goal;
-          ends[i] = nxt;
-          const Vector2<Scalar> dq = relative_angles(nxt) - relative_angles(cur);
-          Scalar tr = fabs(dq(0)) + fabs(dq(1));
-          if (fabs(nxt(1) - cur(1)) > tr) tr = fabs(nxt(1) - cur(1));
-          travel[i] = tr;
-          total_travel += tr;
-          cur = nxt;
-        }
-        bool ok = true;
-        for (int i = 0; i + 1 < n && ok; ++i) {  // the waypoints themselves inside the q1 range
-          const Scalar q1 = ends[i](1) - ends[i](0);
-          ok = q1 >= rq.q_lo(0) && q1 <= rq.q_hi(0);
-        }
-        if (!ok) {
-          ++rep.rejected_q1;
-          last_fail = ErrorCode::JointRangeViolated;
-          continue;
-        }
-        cur = rq.theta_in;
-        for (int i = 0; i < n && ok; ++i) {
-          Scalar Ti = rq.T > Scalar(0) ? rq.T * travel[i] / total_travel : Scalar(kManeuverPace) * travel[i];
-          if (Ti < Scalar(kMinDuration)) Ti = Scalar(kMinDuration);
-          const auto r = detail::band_segment(model.params, cur, ends[i], Ti, S.mid);
-          if (!r) {
-            ok = false;
-            last_fail = r.code();
-            break;
-          }
-          segs[i] = r.value;
-          cur = r.value.theta_fin;
-        }
-        if (!ok) continue;
-        ++rep.candidates;
-        if (has_range) {
-          // q2 exactly (the plan's exact h range inside the band), q1 on 257 points of each path.
-          for (int i = 0; i < n && ok; ++i)
-            ok = segs[i].h_range.min >= S.mid - S.half && segs[i].h_range.max <= S.mid + S.half &&
-                 detail::q1_within(segs[i], rq.q_lo(0), rq.q_hi(0), 256);
-          if (!ok) {
-            ++rep.rejected_q1;
-            last_fail = ErrorCode::JointRangeViolated;
-            continue;
-          }
-        }
-        auto m = assemble_maneuver(segs, n, lb, k);
-        if (!m) continue;
-        const Scalar mg = m.value.margin();
-        const bool better = !best.valid || mg > best_margin + Scalar(0.02) ||
-                            (mg > best_margin - Scalar(0.02) && total_travel < best_travel);
-        if (better) {
-          best = m.value;
-          best_margin = mg;
-          best_travel = total_travel;
-          best_lambda = lam;
-        }
-        break;  // a wider pad only helps where this one left the q1 range
+        if (done) break;  // a narrower grid only helps where this one left the q1 range
       }
     }
   }
