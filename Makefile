@@ -9,12 +9,14 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := libeigen3-dev libsundials-dev catch2 cmake ninja-build g++ python3 python3-venv python3-dev \
   clang-14 libclang-rt-14-dev
-PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy
+# make firmware (bare-metal Cortex-M4F images run under QEMU; firmware/run_firmware.sh).
+APT_PACKAGES += gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+PIP_PACKAGES := pybind11 scikit-build-core numpy matplotlib pytest pillow hypothesis scipy tqdm pyyaml distributed pandas pyarrow
 # Test-only, optional: the Pinocchio and toppra cross-checks are skipped where they cannot be installed.
 PIP_OPTIONAL := pin toppra
 
 .PHONY: all deps venv configure build demo test test-cpp test-asan test-fuzz test-python bench install clean \
-  dist test-wheel docs
+  dist test-wheel docs firmware test-sundials7 lint
 
 all: build
 
@@ -85,7 +87,7 @@ test-fuzz: deps
 test-python: venv
 	$(PY) -m pytest -q tests/python
 
-test: test-cpp test-asan test-fuzz test-python test-wheel
+test: test-cpp test-asan test-fuzz test-python test-wheel firmware
 
 # Release artefacts (packaging/dist.sh): dist/ffplan-X.tar.gz (sdist) and a manylinux wheel with CVODE
 # bundled by auditwheel. test-wheel installs that wheel into a fresh venv and runs tests/python against
@@ -112,6 +114,28 @@ docs: dist
 	fi
 	packaging/docs.sh $(BUILD)-docs
 
+# Bare metal: the core on a Cortex-M4F (float and double images in build-firmware/, newlib-nano, no heap or printf
+# symbols), run under qemu-system-arm mps2-an386 with semihosting and compared with the host's double results.
+firmware: deps
+	./firmware/run_firmware.sh
+
+# Static analysis of include/ffplan: clang-tidy (.clang-tidy) and cppcheck through lint/ffplan_lint.cpp (every entry
+# point instantiated for float and double); known findings and suppressions are listed with reasons in lint/.
+# Its tools are installed here, not by deps (make test does not need them).
+LINT_APT := clang-tidy-14 cppcheck
+lint: deps
+	@missing=""; for p in $(LINT_APT); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+	python3 lint/run_lint.py
+
+# The verify target and its suites against SUNDIALS 7 (Debian 12 has 6.4.1): from the sundials4py wheel on PyPI
+# (tools/sundials7_check.sh says how). Not part of make test: it downloads a 38 MB wheel.
+test-sundials7: deps
+	./tools/sundials7_check.sh
+
 # Benchmarks (never part of make test): C++ at -O3 -DNDEBUG, then Python against NumPy / SciPy.
 BENCH_BUILD ?= $(BUILD)-bench
 bench: deps venv
@@ -119,8 +143,10 @@ bench: deps venv
 	  -DFFPLAN_BUILD_TESTS=OFF -DFFPLAN_BUILD_EXAMPLES=OFF
 	cmake --build $(BENCH_BUILD) -j $(JOBS)
 	./$(BENCH_BUILD)/bench/bench_core
+	./$(BENCH_BUILD)/bench/bench_plan_distribution
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 	$(PY) bench/bench_limits.py
+	$(PY) bench/bench_campaign.py
 
 clean:
-	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out $(DIST_BUILD) dist $(BUILD)-docs
+	rm -rf $(BUILD) $(PY_BUILD) $(ASAN_BUILD) $(BENCH_BUILD) $(BUILD)-fuzz ffplan-out $(DIST_BUILD) dist $(BUILD)-docs build-firmware build-sundials7 build-sundials7-prefix

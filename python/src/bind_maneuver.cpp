@@ -113,6 +113,26 @@ void bind_maneuver(py::module_& m) {
            "The state at times t (s; scalar or (N,) array; clamped to [0, T]), fields as Plan.sample: each segment's\n"
            "analytic state (Eq. 26, torques by Eq. 1). Returns a Trajectory.")
       .def("__len__", [](const ManeuverD& mv) { return mv.n; })
+      .def("_verify_with", [](const ManeuverD& mv, double rtol, double atol, int n_check, long max_steps) {
+             ffplan::Result<ffplan::AttitudeCheck> r;
+             const ffplan::VerifyOptions o = verify_options(rtol, atol, n_check, max_steps);
+             {
+               py::gil_scoped_release release;
+               r = ffplan::verify_attitude(mv, o);
+             }
+             return value_or_interrupt(r);
+           }, "rtol"_a, "atol"_a, "n_check"_a, "max_steps"_a, "verify_attitude() for a Maneuver (the core's template)")
+      .def("_simulate_with", [](const ManeuverD& mv, const Params& true_params, double rtol, double atol, int n_out,
+                                bool full_model, long max_steps, py::object theta_start) {
+             ffplan::Result<ffplan::Simulation> r;
+             const ffplan::SimOptions o = sim_options(rtol, atol, n_out, full_model, max_steps, theta_start);
+             {
+               py::gil_scoped_release release;
+               r = ffplan::simulate(mv, true_params, o);
+             }
+             return simulation_py(value_or_interrupt(r));
+           }, "true_params"_a, "rtol"_a, "atol"_a, "n_out"_a, "full_model"_a, "max_steps"_a, "theta_start"_a,
+           "simulate() for a Maneuver (the core's template)")
       .def(py::pickle(
           [](const ManeuverD& mv) {
             py::list l;

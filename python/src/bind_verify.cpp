@@ -34,12 +34,7 @@ void bind_verify(py::module_& m) {
       });
 
   auto verify = [](const Params* p, py::object plan_obj, double rtol, double atol, int n_check, long max_steps) {
-    ffplan::VerifyOptions opt;
-    opt.rtol = rtol;
-    opt.atol = atol;
-    opt.n_check = n_check;
-    opt.max_steps = max_steps;
-    opt.cancel = python_cancel_hook();
+    const ffplan::VerifyOptions opt = verify_options(rtol, atol, n_check, max_steps);
     ffplan::Result<AC> r;
     if (py::isinstance<PlanD>(plan_obj)) {
       const PlanD& pl = plan_obj.cast<const PlanD&>();
@@ -51,11 +46,9 @@ void bind_verify(py::module_& m) {
       check_plan_params(p, pl.params);
       py::gil_scoped_release release;
       r = ffplan::verify_attitude(pl, opt);
-    } else if (py::isinstance<ffplan::Maneuver<double>>(plan_obj)) {
-      const auto& mv = plan_obj.cast<const ffplan::Maneuver<double>&>();
-      check_plan_params(p, mv.params);
-      py::gil_scoped_release release;
-      r = ffplan::verify_attitude(mv, opt);
+    } else if (py::hasattr(plan_obj, "_verify_with")) {  // plan-like (RetimedPlan, Maneuver): the core's templates
+      check_plan_params(p, plan_obj.attr("params").cast<Params>());
+      return plan_obj.attr("_verify_with")(rtol, atol, n_check, max_steps).cast<AC>();
     } else {
       throw py::type_error(plan_type_message(plan_obj));
     }
@@ -67,7 +60,7 @@ void bind_verify(py::module_& m) {
       "(D > 0 for every configuration and mount point, so the check is regular everywhere), and compares with the\n"
       "plan's theta0(t) (Eq. 26a; for a GeneralPlan its Newton or quadrature theta0) at n_check uniform times and\n"
       "with the requested goal (goal_error, joint_goal_error). Call verify_attitude(plan) or\n"
-      "verify_attitude(params, plan) (plan: a Plan, a GeneralPlan or a Maneuver); params, if given,\n"
+      "verify_attitude(params, plan) (plan: a Plan or a GeneralPlan); params, if given,\n"
       "must be plan.params (a model mismatch is a question for simulate(true_params=...)). max_steps bounds the\n"
       "whole integration; Ctrl-C interrupts it. Returns an AttitudeCheck; FfplanError (ParamsMismatch,\n"
       "ToleranceInvalid, OptionInvalid, WorkLimit, SolverFailure).";
