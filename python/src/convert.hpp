@@ -458,7 +458,8 @@ inline std::string general_plan_repr(const GeneralPlanPy& g) {
 // 7. verify (verify.hpp)
 // ---------------------------------------------------------------------------------------------
 inline std::string plan_type_message(py::handle obj) {
-  return "plan must be a Plan, a GeneralPlan or a RetimedPlan (made by ffplan.plan() or ffplan.retime()); got " +
+  return "plan must be a Plan, a GeneralPlan, a RetimedPlan (made by ffplan.plan() or ffplan.retime()) or a Maneuver "
+         "(ffplan.plan_maneuver()); got " +
          std::string(py::str(py::type::of(obj).attr("__name__")));
 }
 
