@@ -39,7 +39,12 @@ function(ffplan_add_test name)
   target_compile_options(${name} PRIVATE ${FFPLAN_TEST_WARNINGS})
   ffplan_sanitize(${name})
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES LABELS "cpp" TIMEOUT 120)
+  # AddressSanitizer + UBSan make the heavier suites (limits, maneuvers) several times slower.
+  if(FFPLAN_SANITIZE)
+    set_tests_properties(${name} PROPERTIES LABELS "cpp" TIMEOUT 900)
+  else()
+    set_tests_properties(${name} PROPERTIES LABELS "cpp" TIMEOUT 300)
+  endif()
 endfunction()
 
 ffplan_add_test(test_dynamics SOURCES cpp/test_dynamics.cpp)

@@ -190,8 +190,8 @@ struct ManeuverSearch {
   CmCoefficients<Scalar> a{};
   Scalar mid = 0, half = 1;        // band of h allowed by the q2 range: (mid - half, mid + half)
   int sign = 1, turns = 0;         // branch of the start
-  Scalar mlo[4][4], mhi[4][4];     // mean(h) intervals between the h levels (band coordinates)
-  bool mok[4][4];
+  Scalar mlo[4][4] = {}, mhi[4][4] = {};  // mean(h) intervals between the h levels (band coordinates)
+  bool mok[4][4] = {};
   int n = 1;                       // segments of the current search
   MNode<Scalar> start, goal;
   MNode<Scalar> wp[kMaxSegments][kManeuverLayer];  // candidates of waypoint 1..n-1
@@ -583,10 +583,10 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
           }
           return true;
         };
-        bool found = false, done = false;
+        bool done = false;
         for (int it = 0; it < 6 && !done; ++it) {
           place(n, pads[ip], shift);
-          found = detail::best_path(S, dir, path) && lam_of(path, lam) && lam > Scalar(0) && lam < Scalar(1);
+          const bool found = detail::best_path(S, dir, path) && lam_of(path, lam) && lam > Scalar(0) && lam < Scalar(1);
           if (!found) {
             if (ip == 0 && it == 0) ip = 3;  // leave the pads of this direction
             break;
@@ -613,8 +613,8 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
             }
             if (!moved) break;
           }
-          found = lam_of(path, lam) && lam > Scalar(0) && lam < Scalar(1);
-          if (!found) break;
+          const bool still = lam_of(path, lam) && lam > Scalar(0) && lam < Scalar(1);
+          if (!still) break;
           any_geometric = true;
           done = attempt();
           if (done || n == 1) break;

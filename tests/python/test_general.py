@@ -384,9 +384,9 @@ def test_general_errors(offset, general_plan):
     with pytest.raises(ffplan.PlanningError) as ei:
         ffplan.plan(offset, THETA_IN, GOAL_OK, -1.0)  # an input error: no fallback
     assert ei.value.code == "DurationInvalid"
-    with pytest.raises(TypeError, match=r"^plan must be a Plan, a GeneralPlan or a RetimedPlan"):
+    with pytest.raises(TypeError, match=r"^plan must be a Plan, a GeneralPlan, a RetimedPlan"):
         ffplan.verify_attitude(offset, "plan")
-    with pytest.raises(TypeError, match=r"^plan must be a Plan, a GeneralPlan or a RetimedPlan"):
+    with pytest.raises(TypeError, match=r"^plan must be a Plan, a GeneralPlan, a RetimedPlan"):
         ffplan.simulate(offset, 3)
     with pytest.raises(ffplan.FfplanError) as ei:
         general_plan.sample([0.0, np.nan])
