@@ -25,7 +25,7 @@ using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
 /// d_00, d_11, d_22 and the coupling amplitudes of cos(q_1), cos(q_1 + q_2), cos(q_2).
 template <class Scalar>
 struct InertiaConstants {
-  Scalar d00, d11, d22;  ///< 0d_00, 0d_11, 0d_22
+  Scalar d00 /**< 0d_00, kg m^2 */, d11 /**< 0d_11, kg m^2 */, d22;  ///< 0d_22, kg m^2
   Scalar k01;            ///< 0d_01 = k01 cos(q_1)        = k01 cos(theta_0 - theta_1)
   Scalar k02;            ///< 0d_02 = k02 cos(q_1 + q_2)  = k02 cos(theta_0 - theta_2)
   Scalar k12;            ///< 0d_12 = k12 cos(q_2)        = k12 cos(theta_1 - theta_2)
@@ -78,7 +78,8 @@ DTerms<Scalar> d_terms(const SystemParams<Scalar>& p, const Vector2<Scalar>& q) 
 /// end effector ee.
 template <class Scalar>
 struct BodyPoints {
-  Vector2<Scalar> c0, j1, c1, j2, c2, ee;
+  Vector2<Scalar> c0 /**< spacecraft CM, m */, j1 /**< joint 1, m */, c1 /**< link 1 CM, m */,
+      j2 /**< joint 2, m */, c2 /**< link 2 CM, m */, ee;  ///< end effector, m
 };
 
 /// The points of the robot for absolute angles theta with the spacecraft CM at c0 (Fig. 1: l_i joint i to
@@ -161,8 +162,8 @@ Scalar spacecraft_rate_absolute(const InertiaConstants<Scalar>& k, const Vector3
 /// H(q) and its partial derivatives dH/dq_1, dH/dq_2.
 template <class Scalar>
 struct ReducedInertia {
-  Matrix2<Scalar> H;
-  Matrix2<Scalar> dH[2];
+  Matrix2<Scalar> H;      ///< the reduced inertia matrix H(q), kg m^2
+  Matrix2<Scalar> dH[2];  ///< dH[j] = dH/dq_{j+1}, kg m^2 / rad
 };
 
 // Eq. A2: reduced system inertia matrix, with its derivatives (for the Coriolis terms).

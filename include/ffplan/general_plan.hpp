@@ -42,25 +42,26 @@ constexpr int kFoldRefine = 32;
 template <class Scalar>
 struct GeneralPlan {
   bool valid = false;  ///< true once made by a planner (a default-constructed plan is not evaluable)
-  PlanMethod method = PlanMethod::Analytic;
-  SystemParams<Scalar> params;
+  PlanMethod method = PlanMethod::Analytic;  ///< the route that made the plan (analytic transform or numeric)
+  SystemParams<Scalar> params;               ///< the robot the plan was made for
   GeneralCoefficients<Scalar> c{};  ///< transform constants (valid when has_transform)
-  bool has_transform = false;
-  InertiaConstants<Scalar> k{};
+  bool has_transform = false;    ///< c holds the transform constants (set by the analytic route)
+  InertiaConstants<Scalar> k{};  ///< inertia constants of params (Eq. A1)
   Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< absolute (theta_0, theta_1, theta_2) at t = 0
   Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();  ///< requested goal at t = T
-  Scalar T = Scalar(1);
+  Scalar T = Scalar(1);  ///< duration of the maneuver, s
 
   // --- Analytic route ---
-  Scalar w_in = 0, w_fin = 0, u_in = 0, u_fin = 0, v_in = 0, v_fin = 0;  ///< end values of the transform
+  Scalar w_in = 0 /**< w at t = 0, rad */, w_fin = 0 /**< w at t = T, rad */, u_in = 0 /**< u at t = 0 */,
+      u_fin = 0 /**< u at t = T */, v_in = 0 /**< v at t = 0 */, v_fin = 0;  ///< v at t = T
   int w_turns = 0;          ///< extra turns of w added to the representative of arg Z_fin nearest w_in
   Scalar shape[kMaxShape] = {};  ///< shape[0] = b4 (coefficient of (w - w_in)^2 (w - w_fin)^2 in u(w))
-  int n_shape = 1;
+  int n_shape = 1;          ///< number of shape coefficients used in shape[]
   PlanPoly<Scalar> g_s;     ///< u as a polynomial in s = (w - w_in) / (w_fin - w_in)
   PlanPoly<Scalar> v_s;     ///< v = -du/dw in s
   PlanPoly<Scalar> h_s;     ///< h = (v - v_mid) / v_half in s (|h| < 1 <=> v in the open annulus)
   Range<Scalar> v_range{};  ///< exact min / max of v on the path; arg_min / arg_max are w values
-  Scalar v_mid = 0, v_half = 0;
+  Scalar v_mid = 0 /**< centre (v_min + v_max) / 2 of the open annulus of v */, v_half = 0;  ///< its half width
   int det_sign = 1;              ///< sign of det d(u, X, Y)/dtheta on the sheet followed
   Scalar min_fold_distance = 1;  ///< smallest general_fold_distance at the knots
   Scalar max_knot_jump = 0;      ///< largest |theta_k - theta_{k-1}|_inf between knots, rad
@@ -70,11 +71,12 @@ struct GeneralPlan {
   int n_numeric = 0;                                ///< shape terms per joint
   Scalar coef[2][kNumericMaxShape] = {};            ///< c_ij, rad (basis 64 s^3 (1-s)^3 P_j(2s - 1))
   Scalar residual = 0;                              ///< theta_0(T) - theta_0_fin from the quadrature, rad
-  int iterations = 0;
+  int iterations = 0;                               ///< Newton iterations the numeric solve took
 
   /// theta at the knots: s_k = k / (K - 1) (Analytic: s = (w - w_in)/dw; Numeric: s = t / T).
   Vector3<Scalar> knots[kGeneralKnots];
 
+  /// The leading shape coefficient b4 = shape[0] (Analytic only).
   Scalar b4() const { return shape[0]; }
   /// The timing law: quintic for the analytic route (Eq. 17a), linear for the numeric one (its joint path in
   /// s = t / T starts and ends at rest by construction).
@@ -94,7 +96,8 @@ template <class Scalar>
 struct GeneralDiagnostics {
   bool has_v_range = false;     ///< v_range was computed (the path got as far as the v-domain test)
   Range<Scalar> v_range{};      ///< exact min / max of v on the path; arg_min / arg_max are w values
-  Scalar v_min = 0, v_max = 0;  ///< the open annulus (rho_min^2, rho_max^2) v must stay in
+  Scalar v_min = 0 /**< rho_min^2, lower end of the open annulus v must stay in */,
+      v_max = 0;  ///< rho_max^2, upper end of the open annulus v must stay in
   Scalar min_fold_distance = 1; ///< smallest general_fold_distance met by the continuation
   Scalar end_mismatch = 0;      ///< |theta(end of continuation) - theta_fin|_inf, rad
   Scalar residual = 0;          ///< numeric planner: theta_0(T) - theta_0_fin, rad

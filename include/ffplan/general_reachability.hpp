@@ -47,9 +47,10 @@ constexpr const char* to_string(GeneralLimit a) {
   return "unknown";
 }
 
+/// What fails just outside one end of a b4 or theta_0_fin interval, and where on the path.
 template <class Scalar>
 struct GeneralLimitAt {
-  GeneralLimit kind = GeneralLimit::None;
+  GeneralLimit kind = GeneralLimit::None;  ///< the failing condition (None: no limit found)
   Scalar w = 0;  ///< where on the path a v constraint is active (w = arg Z, rad)
 };
 
@@ -57,13 +58,15 @@ struct GeneralLimitAt {
 /// is the contiguous sub-interval, around the best sample, whose plans also pass the fold and sheet checks.
 template <class Scalar>
 struct GeneralB4Interval {
-  bool v_empty = true;
-  Scalar v_lo = 0, v_hi = 0;
-  GeneralLimitAt<Scalar> v_at_lo{}, v_at_hi{};
-  bool empty = true;
-  Scalar lo = 0, hi = 0;
-  GeneralLimitAt<Scalar> at_lo{}, at_hi{};
-  int samples_ok = 0, samples = 0;  ///< how many of the sampled b4 of v_domain passed the fold / sheet checks
+  bool v_empty = true;  ///< v_domain is empty: no b4 keeps v in the annulus
+  Scalar v_lo = 0 /**< lower end of v_domain */, v_hi = 0;  ///< upper end of v_domain
+  GeneralLimitAt<Scalar> v_at_lo{} /**< what fails just below v_lo */, v_at_hi{};  ///< what fails just above v_hi
+  bool empty = true;  ///< (lo, hi) is empty: no sampled b4 passed the fold / sheet checks
+  Scalar lo = 0 /**< lower end of the checked sub-interval */, hi = 0;  ///< upper end of the checked sub-interval
+  GeneralLimitAt<Scalar> at_lo{} /**< what fails just below lo */, at_hi{};  ///< what fails just above hi
+  int samples_ok = 0 /**< sampled b4 of v_domain that passed the fold / sheet checks */,
+      samples = 0;  ///< b4 sampled in v_domain
+  /// b lies in the open interval (lo, hi).
   bool contains(Scalar b) const { return !empty && b > lo && b < hi; }
 };
 
@@ -210,10 +213,11 @@ Result<GeneralB4Interval<Scalar>> b4_interval_general(const SystemParams<Scalar>
 /// Most disjoint intervals reported by reachable_attitudes_general.
 constexpr int kMaxReachIntervals = 4;
 
+/// One open interval (lo, hi) of reachable theta_0_fin.
 template <class Scalar>
 struct GeneralReachInterval {
-  Scalar lo = 0, hi = 0;                       ///< open interval of theta_0_fin, rad
-  GeneralLimitAt<Scalar> at_lo{}, at_hi{};     ///< what fails just outside each end
+  Scalar lo = 0 /**< lower end of the open interval of theta_0_fin, rad */, hi = 0;  ///< upper end, rad
+  GeneralLimitAt<Scalar> at_lo{} /**< what fails just below lo */, at_hi{};  ///< what fails just above hi
   Scalar b4_mid = 0;                           ///< a b4 that passes at the interval's midpoint
 };
 
@@ -221,12 +225,14 @@ struct GeneralReachInterval {
 template <class Scalar>
 struct GeneralReachability {
   int n_v = 0;  ///< intervals where some b4 (within bounds) keeps v in the annulus (necessary condition)
-  GeneralReachInterval<Scalar> v[kMaxReachIntervals];
+  GeneralReachInterval<Scalar> v[kMaxReachIntervals];   ///< the first n_v of them: the v-domain intervals
   int n = 0;    ///< intervals that also pass the fold / sheet checks (for a b4 found by sampling the v-slice)
-  GeneralReachInterval<Scalar> ok[kMaxReachIntervals];
+  GeneralReachInterval<Scalar> ok[kMaxReachIntervals];  ///< the first n of them: the checked intervals
   bool truncated = false;       ///< more than kMaxReachIntervals components were found
-  Scalar scan_lo = 0, scan_hi = 0;  ///< the theta_0_fin range scanned (all |w_fin - w_in| <= pi fit in it)
-  int n_grid = 0;
+  Scalar scan_lo = 0 /**< lower end of the theta_0_fin range scanned, rad */,
+      scan_hi = 0;  ///< upper end of the theta_0_fin range scanned, rad (all |w_fin - w_in| <= pi fit in it)
+  int n_grid = 0;  ///< grid points of the scan
+  /// No interval passed the fold / sheet checks (n == 0).
   bool empty() const { return n == 0; }
   /// Index in ok[] of the widest interval (0 when empty).
   int widest() const {

@@ -27,11 +27,13 @@ namespace ffplan {
 /// the linear coefficients e_j = d_jj - g_j^2 of u (kg m^2), and the annulus rho_min <= |Z| <= rho_max.
 template <class Scalar>
 struct GeneralCoefficients {
-  Scalar g0, g1, g2;
-  Scalar e0, e1, e2;
-  Scalar rho_min, rho_max;
+  Scalar g0 /**< g_0, sqrt(kg) m */, g1 /**< g_1, sqrt(kg) m */, g2;  ///< g_2, sqrt(kg) m
+  Scalar e0 /**< e_0, kg m^2 */, e1 /**< e_1, kg m^2 */, e2;  ///< e_2, kg m^2
+  Scalar rho_min /**< inner radius of the annulus of Z */, rho_max;  ///< outer radius of the annulus of Z
 
+  /// g_k for k = 0, 1, 2.
   Scalar g(int k) const { return k == 0 ? g0 : (k == 1 ? g1 : g2); }
+  /// e_k for k = 0, 1, 2.
   Scalar e(int k) const { return k == 0 ? e0 : (k == 1 ? e1 : e2); }
   Scalar v_min() const { return rho_min * rho_min; }  ///< smallest reachable v = |Z|^2
   Scalar v_max() const { return rho_max * rho_max; }  ///< largest reachable v = |Z|^2
@@ -249,7 +251,7 @@ Result<Vector3<Scalar>> general_rates(const GeneralCoefficients<Scalar>& c, cons
 /// Options of the Newton inverse.
 template <class Scalar>
 struct GeneralInverseOptions {
-  int max_iterations = 60;
+  int max_iterations = 60;           ///< Newton iterations before giving up
   Scalar tolerance = Scalar(1e-13);  ///< on the scaled residual (u / sum|e_k|, Z / rho_max), infinity norm
   Scalar max_step = Scalar(0.5);     ///< rad; larger Newton steps are shortened (stay on the warm start's sheet)
   Scalar domain_slack = Scalar(1e-12);  ///< relative slack on v in [rho_min^2, rho_max^2]

@@ -32,6 +32,7 @@ using plan_scalar_t = typename std::decay<decltype(std::declval<const PlanT&>().
 /// |q_ddot_j| <= q_ddot_max(j) (+inf: no bound); q_lo(j) <= q_j <= q_hi(j) (-inf / +inf: no bound).
 template <class Scalar>
 struct Limits {
+  /// +infinity of Scalar (the "no bound" value).
   static Scalar inf() { return std::numeric_limits<Scalar>::infinity(); }
   Vector2<Scalar> tau_max = Vector2<Scalar>::Constant(inf());     ///< N m
   Vector2<Scalar> q_dot_max = Vector2<Scalar>::Constant(inf());   ///< rad/s
@@ -39,7 +40,9 @@ struct Limits {
   Vector2<Scalar> q_lo = Vector2<Scalar>::Constant(-inf());       ///< rad; -inf: no bound
   Vector2<Scalar> q_hi = Vector2<Scalar>::Constant(inf());        ///< rad; +inf: no bound
 
+  /// Joint j (0 or 1) has a finite acceleration bound.
   bool has_q_ddot_bound(int j) const { return q_ddot_max(j) < inf(); }
+  /// Joint j (0 or 1) has a finite lower or upper angle bound.
   bool has_range(int j) const { return q_lo(j) > -inf() || q_hi(j) < inf(); }
 
   /// Checks every field; the first failure names the field (Status::index: the joint, 0 or 1). If bad is
@@ -97,8 +100,8 @@ constexpr const char* to_string(BoundKind k) {
 
 /// A bound of one joint (joint 0 or 1 for q1 / tau_1 and q2 / tau_2).
 struct ActiveBound {
-  BoundKind kind = BoundKind::None;
-  int joint = -1;
+  BoundKind kind = BoundKind::None;  ///< which bound (None: no bound is active)
+  int joint = -1;                    ///< the joint, 0 or 1 (-1 with BoundKind::None)
 };
 
 /// Where a path leaves a joint-angle range (the diagnostic of ErrorCode::JointRangeViolated).
@@ -337,7 +340,7 @@ Status check_joint_ranges(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& l
 /// The shortest quintic timing of a plan's path under Limits (minimum_duration()).
 template <class PlanT>
 struct MinimumDuration {
-  using Scalar = plan_scalar_t<PlanT>;
+  using Scalar = plan_scalar_t<PlanT>;  ///< the plan's scalar type
   Scalar T = 0;                 ///< shortest duration, s
   ActiveBound active{};         ///< the bound that sets T (reached once, at t_active)
   Scalar t_active = 0;          ///< time of that peak in `plan`, s

@@ -18,10 +18,11 @@ enum class LpStatus : int { Optimal = 0, Unbounded, IterationLimit, Singular };
 /// A dense LP with D variables and at most MaxRows inequality rows, stored inline.
 template <class Scalar, int D, int MaxRows>
 struct DenseLp {
-  Eigen::Matrix<Scalar, MaxRows, D> G;
-  Eigen::Matrix<Scalar, MaxRows, 1> r;
-  int rows = 0;
+  Eigen::Matrix<Scalar, MaxRows, D> G;  ///< row i: the coefficients of inequality i, G.row(i) y <= r(i)
+  Eigen::Matrix<Scalar, MaxRows, 1> r;  ///< right-hand sides (r > 0)
+  int rows = 0;                         ///< rows in use
 
+  /// Appends the row g^T y <= rhs; returns false (and adds nothing) when MaxRows rows are in use.
   bool add_row(const Eigen::Matrix<Scalar, D, 1>& g, Scalar rhs) {
     if (rows >= MaxRows) return false;
     G.row(rows) = g.transpose();

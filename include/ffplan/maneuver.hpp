@@ -36,11 +36,11 @@ constexpr double kManeuverPace = 10.0 / (80.0 * 3.141592653589793238462643383279
 /// Plain data (no heap).
 template <class Scalar>
 struct Maneuver {
-  bool valid = false;
+  bool valid = false;  ///< true once made by a planner (a default-constructed maneuver is not evaluable)
   int n = 0;                                    ///< number of segments
   Plan<Scalar> seg[kMaxSegments];               ///< the segments (CM quartic plans)
   Scalar t0[kMaxSegments + 1] = {};             ///< start time of each segment; t0[n] = T
-  SystemParams<Scalar> params;
+  SystemParams<Scalar> params;                  ///< the robot the maneuver was planned for
   Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< start
   Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();  ///< where it ends (the goal + 2 pi turns)
   Scalar T = Scalar(0);                                 ///< total duration, sum of the segments' T
@@ -104,8 +104,9 @@ template <class Scalar>
 struct ManeuverRequest {
   Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< start (theta0, theta1, theta2), rad
   Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();  ///< goal, rad
-  /// Ranges of q1 = theta1 - theta0 and q2 = theta2 - theta1, rad (-inf / +inf: no bound).
+  /// Lower ends of the ranges of q1 = theta1 - theta0 and q2 = theta2 - theta1, rad (-inf: no bound).
   Vector2<Scalar> q_lo = Vector2<Scalar>::Constant(-std::numeric_limits<Scalar>::infinity());
+  /// Upper ends of the ranges of q1 and q2, rad (+inf: no bound).
   Vector2<Scalar> q_hi = Vector2<Scalar>::Constant(std::numeric_limits<Scalar>::infinity());
   int max_segments = 4;  ///< 1..kMaxSegments
   bool wrap = true;      ///< the goal's attitude counts modulo 2 pi (theta_fin + 2 pi k (1, 1, 1))

@@ -18,8 +18,8 @@ namespace ffplan {
 /// the goal) a whole sub-interval of b_4 attains it, and its midpoint is returned.
 template <class Scalar>
 struct MarginChoice {
-  Scalar b4 = 0;
-  Scalar margin = 0;
+  Scalar b4 = 0;      ///< the chosen b_4
+  Scalar margin = 0;  ///< its margin min_w (1 - |h(w)|)
   Interval<Scalar> feasible{};  ///< the feasible b_4 interval it was chosen from
 };
 
@@ -53,9 +53,9 @@ Result<MarginChoice<Scalar>> max_margin_b4(const SystemParams<Scalar>& params, c
 /// |h_fin|), and the weighted band |h| <= L - (L - t) 4 s (1 - s) that the end values never limit.
 template <class Scalar>
 struct ShapeChoice {
-  Scalar e[kMaxShape] = {};
-  int n_shape = 1;
-  Scalar margin = 0;
+  Scalar e[kMaxShape] = {};  ///< the chosen shape coefficients (e[0] = b_4); the first n_shape are used
+  int n_shape = 1;           ///< number of shape coefficients used
+  Scalar margin = 0;         ///< the exact margin min_w (1 - |h(w)|) of the chosen shape
 };
 
 template <class Scalar>

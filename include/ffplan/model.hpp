@@ -23,9 +23,9 @@ constexpr const char* to_string(Mount m) { return m == Mount::CenterOfMass ? "cm
 /// Validated parameters with the constants of their mount. Plain data; make it with make_model().
 template <class Scalar>
 struct Model {
-  SystemParams<Scalar> params;
-  InertiaConstants<Scalar> k{};
-  Mount mount = Mount::CenterOfMass;
+  SystemParams<Scalar> params;        ///< the validated parameters
+  InertiaConstants<Scalar> k{};       ///< their inertia constants (Eq. A1)
+  Mount mount = Mount::CenterOfMass;  ///< CenterOfMass when r_0 = 0, else Offset
   bool has_alpha = false;          ///< alpha is valid (CM mount with alpha3 > 0)
   CmCoefficients<Scalar> alpha{};  ///< Eq. 22 (CM mount)
   bool has_general = false;        ///< c is valid (any mount, unless degenerate)

@@ -147,7 +147,7 @@ Scalar numeric_theta0_increment(const InertiaConstants<Scalar>& k, const Numeric
 template <class Scalar>
 struct NumericOptions {
   int n_shape = 3;            ///< shape terms per joint (1..4): Legendre degrees 0..n_shape-1
-  int max_iterations = 50;
+  int max_iterations = 50;    ///< iterations of the shooting solve before giving up
   Scalar tolerance = Scalar(1e-12);  ///< on |theta_0(T) - theta_0_fin|, rad
   Scalar max_step = Scalar(2);       ///< largest change of any c_ij per iteration, rad
 };

@@ -14,12 +14,13 @@ namespace ffplan {
 /// r_0 = 0 is the "mounted on the spacecraft CM" case of Section III.B). SI units.
 template <class Scalar>
 struct SystemParams {
-  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
+  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;  ///< one value per body 0, 1, 2
   Vec3 m = Vec3::Ones();  ///< kg
   Vec3 I = Vec3::Ones();  ///< kg m^2, about each body's CM
   Vec3 l = Vec3::Zero();  ///< m
   Vec3 r = Vec3::Zero();  ///< m
 
+  /// m_0 + m_1 + m_2, kg.
   Scalar total_mass() const { return m.sum(); }
 
   /// Table 1 of the paper (r_0 = 0: arm mounted on the spacecraft CM).
@@ -32,6 +33,7 @@ struct SystemParams {
     return p;
   }
 
+  /// The same parameters in scalar type Other.
   template <class Other>
   SystemParams<Other> cast() const {
     SystemParams<Other> o;

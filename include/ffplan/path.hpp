@@ -14,18 +14,19 @@ namespace ffplan {
 /// transform variables (u, v, w) and h there (NaN-free; 0 where a path kind has no transform).
 template <class Scalar>
 struct PathPoint {
-  Scalar s = 0;
+  Scalar s = 0;  ///< path parameter, in [0, 1]
   Vector3<Scalar> theta = Vector3<Scalar>::Zero();     ///< (theta_0, theta_1, theta_2), rad
   Vector3<Scalar> theta_s = Vector3<Scalar>::Zero();   ///< d theta / ds, rad
   Vector3<Scalar> theta_ss = Vector3<Scalar>::Zero();  ///< d2 theta / ds2, rad
-  Scalar u = 0, v = 0, w = 0, h = 0;
+  Scalar u = 0 /**< transform variable u */, v = 0 /**< transform variable v = |Z|^2 */,
+      w = 0 /**< transform variable w = arg Z, rad */, h = 0;  ///< h = (v - v_mid) / v_half (|h| < 1 in the annulus)
 };
 
 /// The state of a plan at one time: absolute and relative angles with two derivatives,
 /// the transform variables, h and the joint torques of Eq. 1.
 template <class Scalar>
 struct PlanState {
-  Scalar t = 0;
+  Scalar t = 0;  ///< time since the start of the plan, s
   Vector3<Scalar> theta = Vector3<Scalar>::Zero();       ///< absolute (theta_0, theta_1, theta_2), rad
   Vector3<Scalar> theta_dot = Vector3<Scalar>::Zero();   ///< rad/s
   Vector3<Scalar> theta_ddot = Vector3<Scalar>::Zero();  ///< rad/s^2
@@ -33,7 +34,8 @@ struct PlanState {
   Vector2<Scalar> q_dot = Vector2<Scalar>::Zero();       ///< rad/s
   Vector2<Scalar> q_ddot = Vector2<Scalar>::Zero();      ///< rad/s^2
   Vector2<Scalar> tau = Vector2<Scalar>::Zero();         ///< joint torques, N m (Eq. 1)
-  Scalar u = 0, v = 0, w = 0, h = 0;
+  Scalar u = 0 /**< transform variable u */, v = 0 /**< transform variable v = |Z|^2 */,
+      w = 0 /**< transform variable w = arg Z, rad */, h = 0;  ///< h = (v - v_mid) / v_half (|h| < 1 in the annulus)
 };
 
 /// The state at time t of a path point p under timing point tp (chain rule; torques by Eq. 1).

@@ -37,11 +37,11 @@ struct PlanRequest {
   Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< start (theta_0, theta_1, theta_2), rad
   Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();  ///< goal, rad
   Scalar T = Scalar(10);                                ///< duration, s
-  ShapeMode shape_mode = ShapeMode::MaxMargin;
+  ShapeMode shape_mode = ShapeMode::MaxMargin;  ///< how the shape is chosen (maximum margin, or given in shape)
   int degree = 4;                    ///< degree of u(w): 4 (the paper's quartic) .. 11
   Scalar shape[kMaxShape] = {};      ///< with ShapeMode::Given: e[0] = b4, then the higher coefficients
   B4Bounds<Scalar> bounds{};         ///< bounds on b4 for ShapeMode::MaxMargin (default: none)
-  MethodChoice method = MethodChoice::Auto;
+  MethodChoice method = MethodChoice::Auto;  ///< which planner may run (analytic, numeric, or analytic then numeric)
   Scalar min_margin = Scalar(0);     ///< refuse (MarginTooSmall) a plan whose margin is below this, in [0, 1)
 
   /// A request for the paper's quartic with a given b4.
@@ -68,17 +68,17 @@ struct PlanRequest {
 /// A plan of either mount: the CM planner's Plan, or a GeneralPlan (offset mount, or the numeric planner).
 template <class Scalar>
 struct AnyPlan {
-  bool valid = false;
-  Mount mount = Mount::CenterOfMass;
-  PlanMethod method = PlanMethod::Analytic;
+  bool valid = false;                          ///< true once made by a planner
+  Mount mount = Mount::CenterOfMass;           ///< the mount of the robot planned for
+  PlanMethod method = PlanMethod::Analytic;    ///< the planner that made the plan
   bool is_cm = false;          ///< cm holds the plan (CM mount, analytic); otherwise general does
-  Plan<Scalar> cm{};
-  GeneralPlan<Scalar> general{};
+  Plan<Scalar> cm{};              ///< the plan when is_cm
+  GeneralPlan<Scalar> general{};  ///< the plan when !is_cm
   // The fields every plan has (for generic code: verify_attitude, simulate).
-  SystemParams<Scalar> params;
-  Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();
-  Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();
-  Scalar T = Scalar(1);
+  SystemParams<Scalar> params;                          ///< the robot the plan was made for
+  Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< absolute (theta_0, theta_1, theta_2) at t = 0, rad
+  Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();  ///< requested goal at t = T, rad
+  Scalar T = Scalar(1);                                 ///< duration, s
 };
 
 /// What the front door did, on success and on refusal.
@@ -87,13 +87,13 @@ struct PlanReport {
   PlanMethod method = PlanMethod::Analytic;  ///< the planner that made the plan (or refused last)
   bool fell_back = false;                    ///< the analytic planner refused and the numeric one planned
   ErrorCode fallback_code = ErrorCode::Ok;   ///< why the analytic planner refused (when fell_back)
-  const char* fallback_message = "";
+  const char* fallback_message = "";        ///< the analytic planner's static message (when fell_back)
   bool has_margin = false;  ///< margin is defined (analytic plans)
   Scalar margin = 0;        ///< min over the path of 1 - |h| (v-annulus form for r0 > 0)
   bool low_margin = false;  ///< margin < kLowMarginWarning: expect large rates and torques
   Scalar end_error = 0;     ///< measured |theta(T) - theta_fin|_inf of the plan, rad
   bool has_h_range = false;  ///< h_range of a refused CM path with a given shape (HOutOfRange)
-  Range<Scalar> h_range{};
+  Range<Scalar> h_range{};   ///< exact min / max of h on that path (valid when has_h_range)
   GeneralDiagnostics<Scalar> general{};  ///< what the general planners found (v range, folds, residual)
 };
 

@@ -42,13 +42,15 @@ constexpr double kGoalTolerance = 1e-9;
 template <class Scalar>
 struct CmPath {
   bool valid = false;  ///< true once made by a planner (a default-constructed path is not evaluable)
-  SystemParams<Scalar> params;
-  CmCoefficients<Scalar> alpha{};
-  InertiaConstants<Scalar> k{};
+  SystemParams<Scalar> params;     ///< the robot the path was made for
+  CmCoefficients<Scalar> alpha{};  ///< transform coefficients of params (Eq. 22)
+  InertiaConstants<Scalar> k{};    ///< inertia constants of params (Eq. A1)
   Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< (theta_0, theta_1, theta_2) at s = 0
   Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();  ///< requested goal at s = 1
   Branch branch{};                                      ///< inverse branch used throughout
-  Scalar w_in = 0, w_fin = 0, u_in = 0, u_fin = 0, v_in = 0, v_fin = 0;  ///< end values, Eq. 25
+  Scalar w_in = 0 /**< w at s = 0, rad (Eq. 25) */, w_fin = 0 /**< w at s = 1, rad (Eq. 25) */,
+      u_in = 0 /**< u at s = 0 (Eq. 25) */, u_fin = 0 /**< u at s = 1 (Eq. 25) */, v_in = 0 /**< v at s = 0 (Eq. 25) */,
+      v_fin = 0;  ///< v at s = 1 (Eq. 25)
   Scalar phi_in = 0;   ///< sign * arccos(h_in): theta_2 - theta_1 - 2 pi turns at the start
   Scalar shape[kMaxShape] = {};  ///< free coefficients; shape[0] is b_4 of Eq. 28
   int n_shape = 1;               ///< number of free coefficients in use (degree of u(w) = 3 + n_shape)

@@ -11,17 +11,20 @@ namespace ffplan {
 template <class Scalar, int Cap>
 struct Polynomial {
   static_assert(Cap >= 1, "capacity");
-  Scalar c[Cap] = {};
+  Scalar c[Cap] = {};  ///< coefficients, c[i] of x^i; the first n are used
   int n = 1;  ///< number of coefficients in use (degree + 1)
 
+  /// The degree n - 1.
   int degree() const { return n - 1; }
 
+  /// p(x), by Horner's scheme.
   Scalar operator()(Scalar x) const {  // Horner
     Scalar y = c[n - 1];
     for (int i = n - 2; i >= 0; --i) y = y * x + c[i];
     return y;
   }
 
+  /// p'(x) (the zero polynomial for a constant).
   Polynomial derivative() const {
     Polynomial d;
     d.n = n > 1 ? n - 1 : 1;
@@ -169,8 +172,8 @@ int real_roots_in(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scalar (
 /// Minimum and maximum of a polynomial on the closed interval [a, b], and where they occur.
 template <class Scalar>
 struct Range {
-  Scalar min, max;
-  Scalar arg_min, arg_max;
+  Scalar min /**< the minimum */, max;  ///< the maximum
+  Scalar arg_min /**< where the minimum occurs */, arg_max;  ///< where the maximum occurs
 };
 
 // Exact range on [a, b]: end points and the real roots of p' (the paper's extremes of h, Eq. 32).

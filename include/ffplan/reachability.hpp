@@ -37,9 +37,10 @@ constexpr const char* to_string(Active a) {
   return "unknown";
 }
 
+/// The constraint that is active at one end of a feasible interval, and where on the path.
 template <class Scalar>
 struct ActiveConstraint {
-  Active kind = Active::None;
+  Active kind = Active::None;  ///< which constraint (None: none found)
   Scalar w = 0;  ///< where on the path (w = theta_1, rad) an h constraint is active
 };
 
@@ -48,11 +49,12 @@ struct ActiveConstraint {
 /// size of theta_0 and of alpha_0 / alpha_3.
 template <class Scalar>
 struct AffineH {
-  PlanPoly<Scalar> h0, hx, hb;
+  PlanPoly<Scalar> h0 /**< h at theta_0_fin = x_ref, b_4 = 0 */, hx /**< dh / dtheta_0_fin, 1/rad */,
+      hb;  ///< dh / db_4
   Scalar x_ref = 0;  ///< theta_0_in, rad
-  Scalar w_in = 0, w_fin = 0;
-  CmCoefficients<Scalar> alpha{};
-  Scalar u_in = 0;
+  Scalar w_in = 0 /**< w = theta_1 at the start, rad */, w_fin = 0;  ///< w = theta_1 at the goal, rad
+  CmCoefficients<Scalar> alpha{};  ///< transform coefficients (Eq. 22)
+  Scalar u_in = 0;                 ///< u at the start (Eq. 25a)
   Scalar u_fin0 = 0;  ///< u_fin with theta_0_fin = 0 (u_fin = alpha0 theta_0_fin + u_fin0, Eq. 25a)
   Scalar du_ref = 0;  ///< u_fin - u_in with theta_0_fin = x_ref, from angle differences (Eq. 25a)
 };
@@ -61,18 +63,21 @@ struct AffineH {
 /// lo and hi are its limits, reached to rounding.
 template <class Scalar>
 struct Interval {
-  bool empty = true;
-  Scalar lo = 0, hi = 0;
-  ActiveConstraint<Scalar> at_lo{}, at_hi{};
+  bool empty = true;  ///< there is no feasible value
+  Scalar lo = 0 /**< lower limit */, hi = 0;  ///< upper limit
+  ActiveConstraint<Scalar> at_lo{} /**< the constraint active at lo */, at_hi{};  ///< the constraint active at hi
+  /// x lies in the open interval (lo, hi).
   bool contains(Scalar x) const { return !empty && x > lo && x < hi; }
 };
 
 /// Bounds on b_4 (use +-infinity for unbounded).
 template <class Scalar>
 struct B4Bounds {
-  Scalar lo = -std::numeric_limits<Scalar>::infinity();
-  Scalar hi = std::numeric_limits<Scalar>::infinity();
-  static B4Bounds paper() { return B4Bounds{Scalar(-100), Scalar(100)}; }  // Section IV's scan range
+  Scalar lo = -std::numeric_limits<Scalar>::infinity();  ///< lower bound on b_4
+  Scalar hi = std::numeric_limits<Scalar>::infinity();   ///< upper bound on b_4
+  /// -100 <= b_4 <= 100, Section IV's scan range.
+  static B4Bounds paper() { return B4Bounds{Scalar(-100), Scalar(100)}; }
+  /// No bounds.
   static B4Bounds unbounded() { return B4Bounds{}; }
 };
 
@@ -80,20 +85,22 @@ struct B4Bounds {
 /// the two constraints that meet there (the lower and the upper bound of the b_4 interval).
 template <class Scalar>
 struct ReachEnd {
-  Scalar theta0 = 0;
-  Scalar b4 = 0;
-  ActiveConstraint<Scalar> lower{}, upper{};
+  Scalar theta0 = 0;  ///< the attitude theta_0_fin, rad
+  Scalar b4 = 0;      ///< a b_4 that reaches it
+  ActiveConstraint<Scalar> lower{} /**< the lower bound of the b_4 interval */,
+      upper{};  ///< the upper bound of the b_4 interval
 };
 
 /// The reachable final attitudes of one maneuver.
 template <class Scalar>
 struct Reachability {
-  bool empty = true;
-  Scalar lo = 0, hi = 0;  ///< reachable theta_0_fin in the open interval (lo, hi), rad
-  ReachEnd<Scalar> at_lo{}, at_hi{};
+  bool empty = true;  ///< no theta_0_fin is reachable
+  Scalar lo = 0 /**< lower end of the reachable theta_0_fin, rad */,
+      hi = 0;  ///< upper end: reachable theta_0_fin in the open interval (lo, hi), rad
+  ReachEnd<Scalar> at_lo{} /**< the end at lo */, at_hi{};  ///< the end at hi
   /// The physical limit of any single monotone segment in w (single_segment_bound): theta_0_fin in
   /// (bound_lo, bound_hi), width 4 alpha_3 |w_fin - w_in| / alpha_0, whatever the degree of u(w).
-  Scalar bound_lo = 0, bound_hi = 0;
+  Scalar bound_lo = 0, bound_hi = 0;  ///< upper end of that bound, rad
 };
 
 namespace detail {

@@ -24,8 +24,8 @@ namespace ffplan {
 template <class Scalar>
 struct AffineHN {
   AffineH<Scalar> base;  ///< h0, hx (and hb = hc[0])
-  PlanPoly<Scalar> hc[kMaxShape];
-  int n_shape = 1;
+  PlanPoly<Scalar> hc[kMaxShape];  ///< hc[k] = dh / de_k; the first n_shape are used
+  int n_shape = 1;                 ///< number of shape coefficients e_k
 };
 
 template <class Scalar>

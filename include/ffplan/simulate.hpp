@@ -15,9 +15,10 @@
 
 namespace ffplan {
 
+/// Tolerances, output grid, work budget and start state of a forward simulation.
 struct SimOptions {
-  double rtol = 1e-10;
-  double atol = 1e-12;
+  double rtol = 1e-10;  ///< CVODE relative tolerance
+  double atol = 1e-12;  ///< CVODE absolute tolerance, rad
   int n_out = 501;          ///< output samples, uniform on [0, T], in [2, kMaxOutputTimes]
   long max_steps = 500000;  ///< CVODE steps of each model's whole integration
   bool full_model = true;   ///< also integrate the full three-body model
@@ -28,7 +29,7 @@ struct SimOptions {
 
 /// Time series and error summary of a forward simulation.
 struct Simulation {
-  std::vector<double> t;
+  std::vector<double> t;                    ///< output times, s
   std::vector<Vector3<double>> theta;       ///< reduced model: (theta_0, theta_1, theta_2)
   std::vector<Vector3<double>> theta_full;  ///< full three-body model (empty if not run)
   std::vector<Vector3<double>> theta_plan;  ///< the plan at the same times
@@ -42,7 +43,7 @@ struct Simulation {
   double max_cm_drift = 0;           ///< max |system CM| of the full model, m
   bool has_full = false;             ///< the full model was run (its fields are meaningful)
   double final_joint_error = 0;      ///< max_j |q_j(T) - q_j,fin| (reduced model), rad
-  long steps = 0, steps_full = 0;
+  long steps = 0 /**< CVODE steps of the reduced model */, steps_full = 0;  ///< CVODE steps of the full model
 };
 
 namespace detail {

@@ -124,15 +124,20 @@ constexpr const char* to_string(ErrorCategory c) {
 /// component of an input is at fault, its index (-1 otherwise). For SystemParams fields the index is
 /// 3 * group + body with groups m, I, l, r (so 4 is I1, 9 is r0).
 struct [[nodiscard]] Status {
-  ErrorCode code = ErrorCode::Ok;
-  const char* message = "ok";
-  int index = -1;
+  ErrorCode code = ErrorCode::Ok;  ///< what went wrong (Ok on success)
+  const char* message = "ok";      ///< static human-readable message, never null
+  int index = -1;                  ///< the offending input component, -1 when none
 
+  /// The call succeeded (code == ErrorCode::Ok).
   constexpr bool ok() const { return code == ErrorCode::Ok; }
+  /// Same as ok().
   constexpr explicit operator bool() const { return ok(); }
+  /// The category of code.
   constexpr ErrorCategory category() const { return ffplan::category(code); }
 
+  /// The Status of a successful call.
   static constexpr Status success() { return Status{}; }
+  /// A failure with code c, static message msg and the offending component index (-1: none).
   static constexpr Status error(ErrorCode c, const char* msg, int index = -1) { return Status{c, msg, index}; }
 };
 
@@ -141,13 +146,18 @@ struct [[nodiscard]] Status {
 /// the call's report, never in a failed value).
 template <class T>
 struct [[nodiscard]] Result {
-  T value{};
-  Status status{};
+  T value{};        ///< the result (default-initialised when !ok())
+  Status status{};  ///< the Status of the call
 
+  /// The call succeeded.
   constexpr bool ok() const { return status.ok(); }
+  /// Same as ok().
   constexpr explicit operator bool() const { return ok(); }
+  /// status.message.
   constexpr const char* message() const { return status.message; }
+  /// status.code.
   constexpr ErrorCode code() const { return status.code; }
+  /// status.category().
   constexpr ErrorCategory category() const { return status.category(); }
 };
 

@@ -49,7 +49,7 @@ constexpr const char* to_string(TimingMethod m) {
 /// tau = t / stretch.
 template <class Scalar>
 struct RetimingLaw {
-  TimingMethod method = TimingMethod::Quintic;
+  TimingMethod method = TimingMethod::Quintic;  ///< the kind of law (Quintic, TimeOptimal or Smooth)
   int n = 0;                           ///< knots of the raw law (0 for Quintic)
   Scalar s[kMaxToppKnots];             ///< the knots in s (path_grid())
   Scalar s_d[kMaxToppKnots];           ///< s_dot of the raw law at the knots
@@ -69,20 +69,21 @@ struct RetimingLaw {
 /// The geometric path of a plan with another time law. Plain data (about 60 kB + the plan).
 template <class PlanT>
 struct RetimedPlan {
-  using Scalar = plan_scalar_t<PlanT>;
+  using Scalar = plan_scalar_t<PlanT>;  ///< the plan's scalar type
   PlanT base{};                          ///< the path (Quintic: the plan with T = law.T)
-  RetimingLaw<Scalar> law{};
+  RetimingLaw<Scalar> law{};             ///< the time law s(t)
   SystemParams<Scalar> params{};         ///< base.params (for verify_attitude and simulate)
-  Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();
-  Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();
+  Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< base.theta_in, rad
+  Vector3<Scalar> theta_fin = Vector3<Scalar>::Zero();  ///< base.theta_fin, rad
   Scalar T = 0;                          ///< = law.T
 };
 
 /// Storage of the time-optimal passes for up to kMaxToppKnots knots (about 110 kB; keep it static).
 template <class Scalar>
 struct ToppWorkspace {
-  Scalar a[kMaxToppKnots][2], b[kMaxToppKnots][2];        ///< tau = a u + b x at the knots
-  Scalar q_s[kMaxToppKnots][2], q_ss[kMaxToppKnots][2];   ///< path derivatives at the knots
+  Scalar a[kMaxToppKnots][2] /**< a of tau = a u + b x at the knots */,
+      b[kMaxToppKnots][2];  ///< b of tau = a u + b x at the knots
+  Scalar q_s[kMaxToppKnots][2] /**< dq / ds at the knots */, q_ss[kMaxToppKnots][2];  ///< d2q / ds2 at the knots
   Scalar s[kMaxToppKnots];   ///< the knots
   Scalar pilot[4 * (kMaxToppKnots - 1) + 1];  ///< the knot placement's integral (path_grid())
   Scalar hi[kMaxToppKnots];  ///< controllable sets K_i = [0, hi[i]] of x = s_dot^2

@@ -45,7 +45,7 @@ enum class TimingKind : int {
 /// A closed-form timing law of duration T.
 template <class Scalar>
 struct TimingLaw {
-  TimingKind kind = TimingKind::Quintic;
+  TimingKind kind = TimingKind::Quintic;  ///< the law's shape (Quintic: Eq. 17a)
   Scalar T = Scalar(1);  ///< duration, s
 
   /// s(t) with its derivatives; t is clamped to [0, T] (the system rests before and after).

@@ -19,10 +19,11 @@ constexpr Scalar pi() {
 /// alpha_0..alpha_3 of Eq. 22 (the CM-mount Pfaffian, Eq. 21: P = a0, Q = a1 + a3 c, R = a2 + a3 c).
 template <class Scalar>
 struct CmCoefficients {
-  Scalar alpha0, alpha1, alpha2, alpha3;
+  Scalar alpha0 /**< Eq. 22a, kg m^2 */, alpha1 /**< Eq. 22b, kg m^2 */, alpha2 /**< Eq. 22c, kg m^2 */,
+      alpha3;  ///< Eq. 22d, kg m^2
 };
 
-// Eq. 22a-d. Fails for invalid parameters, r_0 != 0, or alpha_3 == 0.
+/// The CM-mount coefficients of p, Eq. 22a-d. Fails for invalid parameters, r_0 != 0, or alpha_3 == 0.
 template <class Scalar>
 Result<CmCoefficients<Scalar>> cm_coefficients(const SystemParams<Scalar>& p) {
   using R = Result<CmCoefficients<Scalar>>;
@@ -46,9 +47,11 @@ Result<CmCoefficients<Scalar>> cm_coefficients(const SystemParams<Scalar>& p) {
 /// Which of the two inverse solutions theta_2 - theta_1 = sign * arccos(h) + 2 pi turns a pose is on.
 /// sign = +1 is the branch printed in Eq. 26c (theta_2 - theta_1 in (0, pi)); sign = -1 the mirror pose.
 struct Branch {
-  int sign = 1;
-  int turns = 0;
+  int sign = 1;   ///< +1 or -1
+  int turns = 0;  ///< the whole turns added to sign * arccos(h)
+  /// Same sign and turns.
   bool operator==(const Branch& o) const { return sign == o.sign && turns == o.turns; }
+  /// Not the same sign and turns.
   bool operator!=(const Branch& o) const { return !(*this == o); }
 };
 

@@ -24,8 +24,9 @@ namespace ffplan {
 /// A caller's hook to stop a long integration: polled every few hundred right-hand sides; returning
 /// true ends the call with ErrorCode::Interrupted. (Python uses it to honour Ctrl-C.)
 struct CancelHook {
-  bool (*fn)(void*) = nullptr;
-  void* data = nullptr;
+  bool (*fn)(void*) = nullptr;  ///< called with data; returns true to stop (nullptr: never stop)
+  void* data = nullptr;         ///< passed to fn
+  /// fn is set and fn(data) returns true.
   bool requested() const { return fn != nullptr && fn(data); }
 };
 
@@ -34,8 +35,8 @@ constexpr int kMaxOutputTimes = 1000000;
 
 /// Tolerances, output grid and work budget of the attitude check.
 struct VerifyOptions {
-  double rtol = 1e-10;
-  double atol = 1e-12;
+  double rtol = 1e-10;       ///< CVODE relative tolerance
+  double atol = 1e-12;       ///< CVODE absolute tolerance, rad
   int n_check = 1001;        ///< comparison times, uniform on [0, T], in [2, kMaxOutputTimes]
   long max_steps = 200000;   ///< CVODE steps for the whole call (not per output interval)
   CancelHook cancel{};       ///< optional: polled during the integration
@@ -49,8 +50,8 @@ struct AttitudeCheck {
   double goal_error = 0;   ///< rad, |theta_0(CVODE, T) - theta_0_fin|: CVODE against the requested goal
   double joint_goal_error = 0;  ///< rad, max_j |q_j(plan, T) - q_j,fin|: the plan's joints against the goal
   double theta0_final = 0; ///< rad, CVODE's theta_0(T)
-  long steps = 0;
-  long rhs_evals = 0;
+  long steps = 0;          ///< CVODE steps taken
+  long rhs_evals = 0;      ///< right-hand side evaluations
 };
 
 namespace detail {
@@ -121,8 +122,8 @@ inline Status check_verify_options(const VerifyOptions& opt) {
 
 /// Work counters of one CVODE run.
 struct OdeStats {
-  long steps = 0;
-  long rhs_evals = 0;
+  long steps = 0;      ///< CVODE steps taken
+  long rhs_evals = 0;  ///< right-hand side evaluations
 };
 
 /// Integrates y_dot = f(t, y) (N states) from y0 at t = 0 with CVODE (Adams, fixed-point iteration:
