@@ -12,12 +12,16 @@
 
 namespace ffplan {
 
+/// A fixed-size 2-vector (relative joint angles q, torques).
 template <class Scalar>
 using Vector2 = Eigen::Matrix<Scalar, 2, 1>;
+/// A fixed-size 3-vector (absolute angles theta = (theta_0, theta_1, theta_2)).
 template <class Scalar>
 using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+/// A fixed-size 2 x 2 matrix.
 template <class Scalar>
 using Matrix2 = Eigen::Matrix<Scalar, 2, 2>;
+/// A fixed-size 3 x 3 matrix.
 template <class Scalar>
 using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
 
@@ -31,7 +35,7 @@ struct InertiaConstants {
   Scalar k12;            ///< 0d_12 = k12 cos(q_2)        = k12 cos(theta_1 - theta_2)
 };
 
-// Eq. A1 (constant parts); the same constants appear in Eq. 6 and Eq. 22.
+/// Eq. A1 (constant parts); the same constants appear in Eq. 6 and Eq. 22.
 template <class Scalar>
 InertiaConstants<Scalar> inertia_constants(const SystemParams<Scalar>& p) {
   const Scalar m0 = p.m(0), m1 = p.m(1), m2 = p.m(2);
@@ -55,7 +59,7 @@ struct DTerms {
   Scalar D;            ///< D = D_0 + D_1 + D_2
 };
 
-// Eq. A1, in relative joint angles q = (q_1, q_2).
+/// Eq. A1, in relative joint angles q = (q_1, q_2).
 template <class Scalar>
 DTerms<Scalar> d_terms(const InertiaConstants<Scalar>& k, const Vector2<Scalar>& q) {
   using std::cos;
@@ -69,6 +73,7 @@ DTerms<Scalar> d_terms(const InertiaConstants<Scalar>& k, const Vector2<Scalar>&
   return t;
 }
 
+/// Eq. A1 for parameters p (computes their inertia constants first).
 template <class Scalar>
 DTerms<Scalar> d_terms(const SystemParams<Scalar>& p, const Vector2<Scalar>& q) {
   return d_terms(inertia_constants(p), q);
@@ -113,13 +118,13 @@ Vector2<Scalar> relative_angles(const Vector3<Scalar>& theta) {
   return Vector2<Scalar>(theta(1) - theta(0), theta(2) - theta(1));
 }
 
-// Eq. A1 "with the relative angles replaced by absolute angles": the D-terms of Eq. 4.
+/// Eq. A1 "with the relative angles replaced by absolute angles": the D-terms of Eq. 4.
 template <class Scalar>
 DTerms<Scalar> d_terms_absolute(const SystemParams<Scalar>& p, const Vector3<Scalar>& theta) {
   return d_terms(inertia_constants(p), relative_angles(theta));
 }
 
-// Eq. 6: P, Q, R of the Pfaffian form (Eq. 5); equal to D_0, D_1, D_2 in absolute angles.
+/// Eq. 6: P, Q, R of the Pfaffian form (Eq. 5); equal to D_0, D_1, D_2 in absolute angles.
 template <class Scalar>
 Vector3<Scalar> pfaffian(const InertiaConstants<Scalar>& k, const Vector3<Scalar>& theta) {
   using std::cos;
@@ -131,27 +136,28 @@ Vector3<Scalar> pfaffian(const InertiaConstants<Scalar>& k, const Vector3<Scalar
                          k.d22 + k.k02 * c02 + k.k12 * c12);  // Eq. 6c
 }
 
+/// Eq. 6 for parameters p (computes their inertia constants first).
 template <class Scalar>
 Vector3<Scalar> pfaffian(const SystemParams<Scalar>& p, const Vector3<Scalar>& theta) {
   return pfaffian(inertia_constants(p), theta);
 }
 
-// Eq. 4: angular momentum about the system CM, D_0 theta0_dot + D_1 theta1_dot + D_2 theta2_dot.
+/// Eq. 4: angular momentum about the system CM, D_0 theta0_dot + D_1 theta1_dot + D_2 theta2_dot.
 template <class Scalar>
 Scalar angular_momentum(const SystemParams<Scalar>& p, const Vector3<Scalar>& theta,
                         const Vector3<Scalar>& theta_dot) {
   return pfaffian(p, theta).dot(theta_dot);
 }
 
-// Eq. 3 (Eq. 2 for the planar case): spacecraft rate that keeps the angular momentum zero,
-// theta0_dot = -((D_1 + D_2) q1_dot + D_2 q2_dot) / D.
+/// Eq. 3 (Eq. 2 for the planar case): spacecraft rate that keeps the angular momentum zero,
+/// theta0_dot = -((D_1 + D_2) q1_dot + D_2 q2_dot) / D.
 template <class Scalar>
 Scalar spacecraft_rate(const SystemParams<Scalar>& p, const Vector2<Scalar>& q, const Vector2<Scalar>& q_dot) {
   const DTerms<Scalar> t = d_terms(p, q);
   return -((t.Dj(1) + t.Dj(2)) * q_dot(0) + t.Dj(2) * q_dot(1)) / t.D;
 }
 
-// Eq. 4 solved for theta0_dot given the link rates in absolute angles.
+/// Eq. 4 solved for theta0_dot given the link rates in absolute angles.
 template <class Scalar>
 Scalar spacecraft_rate_absolute(const InertiaConstants<Scalar>& k, const Vector3<Scalar>& theta,
                                 Scalar theta1_dot, Scalar theta2_dot) {
@@ -166,7 +172,7 @@ struct ReducedInertia {
   Matrix2<Scalar> dH[2];  ///< dH[j] = dH/dq_{j+1}, kg m^2 / rad
 };
 
-// Eq. A2: reduced system inertia matrix, with its derivatives (for the Coriolis terms).
+/// Eq. A2: reduced system inertia matrix, with its derivatives (for the Coriolis terms).
 template <class Scalar>
 ReducedInertia<Scalar> reduced_inertia_with_derivatives(const InertiaConstants<Scalar>& k,
                                                          const Vector2<Scalar>& q) {
@@ -197,15 +203,15 @@ ReducedInertia<Scalar> reduced_inertia_with_derivatives(const InertiaConstants<S
   return out;
 }
 
-// Eq. A2
+/// Eq. A2: the reduced system inertia matrix H(q), kg m^2.
 template <class Scalar>
 Matrix2<Scalar> reduced_inertia(const SystemParams<Scalar>& p, const Vector2<Scalar>& q) {
   return reduced_inertia_with_derivatives(inertia_constants(p), q).H;
 }
 
-// Eq. 1: C(q, q_dot) from the Christoffel symbols of H(q) (not printed in the paper):
-// C_ij = sum_k 1/2 (dH_ij/dq_k + dH_ik/dq_j - dH_jk/dq_i) q_dot_k. With this choice
-// H_dot - 2C is skew-symmetric.
+/// Eq. 1: C(q, q_dot) from the Christoffel symbols of H(q) (not printed in the paper):
+/// C_ij = sum_k 1/2 (dH_ij/dq_k + dH_ik/dq_j - dH_jk/dq_i) q_dot_k. With this choice
+/// H_dot - 2C is skew-symmetric.
 template <class Scalar>
 Matrix2<Scalar> coriolis(const ReducedInertia<Scalar>& ri, const Vector2<Scalar>& q_dot) {
   Matrix2<Scalar> C = Matrix2<Scalar>::Zero();
@@ -216,12 +222,13 @@ Matrix2<Scalar> coriolis(const ReducedInertia<Scalar>& ri, const Vector2<Scalar>
   return C;
 }
 
+/// Eq. 1: C(q, q_dot) for parameters p.
 template <class Scalar>
 Matrix2<Scalar> coriolis(const SystemParams<Scalar>& p, const Vector2<Scalar>& q, const Vector2<Scalar>& q_dot) {
   return coriolis(reduced_inertia_with_derivatives(inertia_constants(p), q), q_dot);
 }
 
-// Eq. 1: tau = H(q) q_ddot + C(q, q_dot) q_dot.
+/// Eq. 1: tau = H(q) q_ddot + C(q, q_dot) q_dot.
 template <class Scalar>
 Vector2<Scalar> joint_torques(const InertiaConstants<Scalar>& k, const Vector2<Scalar>& q,
                               const Vector2<Scalar>& q_dot, const Vector2<Scalar>& q_ddot) {
@@ -229,6 +236,7 @@ Vector2<Scalar> joint_torques(const InertiaConstants<Scalar>& k, const Vector2<S
   return ri.H * q_ddot + coriolis(ri, q_dot) * q_dot;
 }
 
+/// Eq. 1: tau = H(q) q_ddot + C(q, q_dot) q_dot for parameters p, N m.
 template <class Scalar>
 Vector2<Scalar> joint_torques(const SystemParams<Scalar>& p, const Vector2<Scalar>& q,
                               const Vector2<Scalar>& q_dot, const Vector2<Scalar>& q_ddot) {

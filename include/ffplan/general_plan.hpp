@@ -25,6 +25,7 @@ enum class PlanMethod : int {
   Numeric = 1,   ///< the shape-optimised joint path (plan_numeric)
 };
 
+/// Stable short name of a plan method: "analytic" or "numeric".
 constexpr const char* to_string(PlanMethod m) { return m == PlanMethod::Analytic ? "analytic" : "numeric"; }
 
 /// Number of stored knots of a GeneralPlan (continuation grid in s for Analytic, time grid for Numeric).
@@ -36,7 +37,7 @@ constexpr double kSheetTolerance = 1e-8;
 /// Knot intervals whose fold distance (general_fold_distance) falls below kFoldRefineBelow are re-checked on
 /// kFoldRefine sub-intervals.
 constexpr double kFoldRefineBelow = 0.05;
-constexpr int kFoldRefine = 32;
+constexpr int kFoldRefine = 32;  ///< sub-intervals of a re-checked knot interval
 
 /// A planned rest-to-rest maneuver for any mount point. Plain data (about 7 kB): copy, store, evaluate anywhere.
 template <class Scalar>

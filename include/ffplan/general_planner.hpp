@@ -165,9 +165,9 @@ Status general_continue(GeneralPlan<Scalar>& pl) {
 
 }  // namespace detail
 
-// The polynomial planner (Eqs. 17, 28-30) for any mount point, with the derived transform. e[0..n_e) are the free
-// shape coefficients (e[0] = b4); w_fin is the representative of arg Z(theta_fin) closest to w_in = arg Z(theta_in)
-// in (-pi, pi], plus 2 pi w_turns. A failed Result carries no plan; what the planner found is written to *diag.
+/// The polynomial planner (Eqs. 17, 28-30) for any mount point, with the derived transform. e[0..n_e) are the free
+/// shape coefficients (e[0] = b4); w_fin is the representative of arg Z(theta_fin) closest to w_in = arg Z(theta_in)
+/// in (-pi, pi], plus 2 pi w_turns. A failed Result carries no plan; what the planner found is written to *diag.
 template <class Scalar>
 Result<GeneralPlan<Scalar>> plan_general_with_shape(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                                     const Vector3<Scalar>& theta_fin, Scalar T, const Scalar* e,
@@ -203,15 +203,15 @@ Result<GeneralPlan<Scalar>> plan_general(const SystemParams<Scalar>& params, con
   return plan_general_with_shape(params, theta_in, theta_fin, T, &b4, 1, w_turns);
 }
 
-// State at time t (clamped to [0, T]). Analytic plans: w = f(t) (Eq. 17a), u = g(w), v = -g'(w) (Eq. 17c); theta
-// by Newton on (u, Re Z, Im Z) from the nearest knot; rates from the Cartesian form of the transform, which is
-// equivalent to theta_dot = J^-1 (u_dot, v_dot, w_dot) with J = d(u, v, w)/dtheta:
-//   Jc theta_dot = (u_dot, X_dot, Y_dot),   Jc = d(u, X, Y)/dtheta (rows e_k, -g_k sin th_k, g_k cos th_k),
-// and, differentiating (dJc/dt theta_dot = (0, -sum g_k cos th_k th_k_dot^2, -sum g_k sin th_k th_k_dot^2)),
-//   Jc theta_ddot = (u_ddot, X_ddot + sum g_k cos th_k th_k_dot^2, Y_ddot + sum g_k sin th_k th_k_dot^2),
-// with Z = rho e^{iw}, rho = sqrt(v): Z_dot = e^{iw} (rho_dot + i rho w_dot),
-// Z_ddot = e^{iw} (rho_ddot - rho w_dot^2 + i (2 rho_dot w_dot + rho w_ddot)). Torques by Eq. 1 (valid for any r0).
-// Numeric plans: q(t) analytic, theta_0 from the stored knot values plus a Gauss-Legendre sub-panel, rates from Eq. 3.
+/// State at time t (clamped to [0, T]). Analytic plans: w = f(t) (Eq. 17a), u = g(w), v = -g'(w) (Eq. 17c); theta
+/// by Newton on (u, Re Z, Im Z) from the nearest knot; rates from the Cartesian form of the transform, which is
+/// equivalent to theta_dot = J^-1 (u_dot, v_dot, w_dot) with J = d(u, v, w)/dtheta:
+///   Jc theta_dot = (u_dot, X_dot, Y_dot),   Jc = d(u, X, Y)/dtheta (rows e_k, -g_k sin th_k, g_k cos th_k),
+/// and, differentiating (dJc/dt theta_dot = (0, -sum g_k cos th_k th_k_dot^2, -sum g_k sin th_k th_k_dot^2)),
+///   Jc theta_ddot = (u_ddot, X_ddot + sum g_k cos th_k th_k_dot^2, Y_ddot + sum g_k sin th_k th_k_dot^2),
+/// with Z = rho e^{iw}, rho = sqrt(v): Z_dot = e^{iw} (rho_dot + i rho w_dot),
+/// Z_ddot = e^{iw} (rho_ddot - rho w_dot^2 + i (2 rho_dot w_dot + rho w_ddot)). Torques by Eq. 1 (valid for any r0).
+/// Numeric plans: q(t) analytic, theta_0 from the stored knot values plus a Gauss-Legendre sub-panel, rates from Eq. 3.
 template <class Scalar>
 Result<PathPoint<Scalar>> evaluate_path(const GeneralPlan<Scalar>& pl, Scalar s) {
   using std::cos;

@@ -31,6 +31,7 @@ enum class GeneralLimit : int {
   Solver,      ///< Newton continuation failed for another reason
 };
 
+/// Stable short name of a general-mount limit ("none", "fold", ...).
 constexpr const char* to_string(GeneralLimit a) {
   switch (a) {
     case GeneralLimit::None: return "none";
@@ -136,11 +137,11 @@ ErrorCode general_try(const SystemParams<Scalar>& params, const Vector3<Scalar>&
 
 }  // namespace detail
 
-// Feasible b4 for one goal. The v-domain condition (v(w) in the open annulus on the whole path) is decided exactly as
-// in the CM case (h = (v - v_mid)/v_half, detail::b_slice: extremes of rational functions from polynomial roots). The
-// fold / sheet conditions are not convex in b4: they are checked by planning at n_samples b4 spread over the
-// v-domain interval; the contiguous run of passing samples around the best one is refined by bisection at both ends,
-// and the limit found there is reported (Fold, OtherSheet, or the v / b4 bounds when the run reaches them).
+/// Feasible b4 for one goal. The v-domain condition (v(w) in the open annulus on the whole path) is decided exactly as
+/// in the CM case (h = (v - v_mid)/v_half, detail::b_slice: extremes of rational functions from polynomial roots). The
+/// fold / sheet conditions are not convex in b4: they are checked by planning at n_samples b4 spread over the
+/// v-domain interval; the contiguous run of passing samples around the best one is refined by bisection at both ends,
+/// and the limit found there is reported (Fold, OtherSheet, or the v / b4 bounds when the run reaches them).
 template <class Scalar>
 Result<GeneralB4Interval<Scalar>> b4_interval_general(const SystemParams<Scalar>& params,
                                                       const Vector3<Scalar>& theta_in,
@@ -295,12 +296,12 @@ ReachProbe<Scalar> reach_probe(const SystemParams<Scalar>& params, const Vector3
 
 }  // namespace detail
 
-// Reachable final attitudes of the analytic route (the quartic u(w), b4 within bounds, w_turns = 0). theta_0_fin
-// enters Z(theta_fin), hence v_fin, w_fin and dw, non-affinely, so the feasible set need not be an interval (unlike
-// the CM case): the range |u_fin - u_in| < pi rho_max^2 (|dw| <= pi) is scanned on n_grid points, the v-domain
-// condition is decided exactly at each point (b_slice), and the fold / sheet conditions are checked by planning (a
-// few b4 of the v-slice); every component's ends are refined by bisection and labelled with the limit met just
-// outside. Components narrower than the grid step can be missed; `ok` is an inner approximation (b4 sampled).
+/// Reachable final attitudes of the analytic route (the quartic u(w), b4 within bounds, w_turns = 0). theta_0_fin
+/// enters Z(theta_fin), hence v_fin, w_fin and dw, non-affinely, so the feasible set need not be an interval (unlike
+/// the CM case): the range |u_fin - u_in| < pi rho_max^2 (|dw| <= pi) is scanned on n_grid points, the v-domain
+/// condition is decided exactly at each point (b_slice), and the fold / sheet conditions are checked by planning (a
+/// few b4 of the v-slice); every component's ends are refined by bisection and labelled with the limit met just
+/// outside. Components narrower than the grid step can be missed; `ok` is an inner approximation (b4 sampled).
 template <class Scalar>
 Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemParams<Scalar>& params,
                                                                 const Vector3<Scalar>& theta_in, Scalar theta1_fin,

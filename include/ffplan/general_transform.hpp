@@ -39,13 +39,13 @@ struct GeneralCoefficients {
   Scalar v_max() const { return rho_max * rho_max; }  ///< largest reachable v = |Z|^2
 };
 
-// Factorisation of the Eq. 6 couplings and e_k = d_kk - g_k^2 (derived; docs/general_mount.md, Sec. 1-2).
-// Closed forms with A = l1 (m1 + m2) + r1 m2, C = m1 r1 + m0 (l1 + r1), M = m0 + m1 + m2:
-//   g0 = m0 r0 sqrt(A / (M C)), g1 = sqrt(A C / M), g2 = m2 l2 sqrt(C / (M A))
-//   e0 = I0 + m0 m1 r1 r0^2 / C, e1 = I1 - m1 l1 r1, e2 = I2 + m1 m2 l1 l2^2 / A.
-// These are polynomial in r0, so r0 = 0 needs no special case (g0 = 0, the other five do not depend on r0).
-// Fails for invalid parameters; DegenerateCoupling if l1 = r1 = 0 (K01 = K12 = 0: the split g0 g2 = K02 has
-// no unique value or limit) or if r0 = l2 = 0 (then only g1 != 0, v is constant and Eq. 5 is integrable).
+/// Factorisation of the Eq. 6 couplings and e_k = d_kk - g_k^2 (derived; docs/general_mount.md, Sec. 1-2).
+/// Closed forms with A = l1 (m1 + m2) + r1 m2, C = m1 r1 + m0 (l1 + r1), M = m0 + m1 + m2:
+///   g0 = m0 r0 sqrt(A / (M C)), g1 = sqrt(A C / M), g2 = m2 l2 sqrt(C / (M A))
+///   e0 = I0 + m0 m1 r1 r0^2 / C, e1 = I1 - m1 l1 r1, e2 = I2 + m1 m2 l1 l2^2 / A.
+/// These are polynomial in r0, so r0 = 0 needs no special case (g0 = 0, the other five do not depend on r0).
+/// Fails for invalid parameters; DegenerateCoupling if l1 = r1 = 0 (K01 = K12 = 0: the split g0 g2 = K02 has
+/// no unique value or limit) or if r0 = l2 = 0 (then only g1 != 0, v is constant and Eq. 5 is integrable).
 template <class Scalar>
 Result<GeneralCoefficients<Scalar>> general_coefficients(const SystemParams<Scalar>& p) {
   using std::sqrt;
@@ -100,8 +100,8 @@ Scalar unwrap_near(Scalar w, Scalar w_ref) {
 }
 }  // namespace detail
 
-// Eq. 8 (derived): u = e0 theta0 + e1 theta1 + e2 theta2, v = |Z|^2, w = arg Z in (-pi, pi].
-// Unchecked: at Z = 0 (possible only when rho_min = 0) w is atan2(0, 0) = 0 and meaningless.
+/// Eq. 8 (derived): u = e0 theta0 + e1 theta1 + e2 theta2, v = |Z|^2, w = arg Z in (-pi, pi].
+/// Unchecked: at Z = 0 (possible only when rho_min = 0) w is atan2(0, 0) = 0 and meaningless.
 template <class Scalar>
 Vector3<Scalar> general_forward(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
   using std::atan2;
@@ -111,8 +111,8 @@ Vector3<Scalar> general_forward(const GeneralCoefficients<Scalar>& c, const Vect
                          atan2(z(1), z(0)));                                   // w = arg Z (derived)
 }
 
-// Eq. 8 (derived), with w = arg Z taken as the branch closest to w_ref (arg is multivalued: passing the
-// previous sample's w keeps w continuous along a path).
+/// Eq. 8 (derived), with w = arg Z taken as the branch closest to w_ref (arg is multivalued: passing the
+/// previous sample's w keeps w continuous along a path).
 template <class Scalar>
 Vector3<Scalar> general_forward(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta, Scalar w_ref) {
   Vector3<Scalar> x = general_forward(c, theta);
@@ -160,8 +160,8 @@ Result<Vector3<Scalar>> transform_forward_general(const SystemParams<Scalar>& p,
   return detail::forward_checked<Scalar>(p, theta, &w_ref);
 }
 
-// Jacobian of (u, X, Y) = (sum e_k theta_k, Re Z, Im Z) (derived): rows e_k, -g_k sin theta_k, g_k cos theta_k.
-// Defined everywhere; det = e0 K12 sin(th2 - th1) + e1 K02 sin(th0 - th2) + e2 K01 sin(th1 - th0).
+/// Jacobian of (u, X, Y) = (sum e_k theta_k, Re Z, Im Z) (derived): rows e_k, -g_k sin theta_k, g_k cos theta_k.
+/// Defined everywhere; det = e0 K12 sin(th2 - th1) + e1 K02 sin(th0 - th2) + e2 K01 sin(th1 - th0).
 template <class Scalar>
 Matrix3<Scalar> general_cartesian_jacobian(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
   using std::cos;
@@ -175,9 +175,9 @@ Matrix3<Scalar> general_cartesian_jacobian(const GeneralCoefficients<Scalar>& c,
   return J;
 }
 
-// Jacobian d(u, v, w)/dtheta (derived, docs/general_mount.md Sec. 3):
-//   du/dth_k = e_k,  dv/dth_k = 2 g_k (Y cos th_k - X sin th_k),  dw/dth_k = g_k (X cos th_k + Y sin th_k) / |Z|^2.
-// det = -(P P' + Q Q' + R R') (Eqs. 9, 12) = 2 det(general_cartesian_jacobian). ChartBoundary when |Z| ~ 0.
+/// Jacobian d(u, v, w)/dtheta (derived, docs/general_mount.md Sec. 3):
+///   du/dth_k = e_k,  dv/dth_k = 2 g_k (Y cos th_k - X sin th_k),  dw/dth_k = g_k (X cos th_k + Y sin th_k) / |Z|^2.
+/// det = -(P P' + Q Q' + R R') (Eqs. 9, 12) = 2 det(general_cartesian_jacobian). ChartBoundary when |Z| ~ 0.
 template <class Scalar>
 Result<Matrix3<Scalar>> general_jacobian(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
   using std::cos;
@@ -233,8 +233,8 @@ Scalar general_singular_tolerance() {
   return Scalar(1e3) * std::numeric_limits<Scalar>::epsilon();
 }
 
-// Joint rates from transform rates (derived): theta_dot = J^{-1} (u_dot, v_dot, w_dot), J = d(u, v, w)/dtheta.
-// ChartBoundary at |Z| ~ 0, SingularJacobian on a fold (det J ~ 0), AngleNotFinite for non-finite input.
+/// Joint rates from transform rates (derived): theta_dot = J^{-1} (u_dot, v_dot, w_dot), J = d(u, v, w)/dtheta.
+/// ChartBoundary at |Z| ~ 0, SingularJacobian on a fold (det J ~ 0), AngleNotFinite for non-finite input.
 template <class Scalar>
 Result<Vector3<Scalar>> general_rates(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta,
                                       const Vector3<Scalar>& uvw_dot) {
@@ -267,11 +267,11 @@ Vector3<Scalar> inverse_residual(const GeneralCoefficients<Scalar>& c, const Vec
 }
 }  // namespace detail
 
-// Inverse of the derived transform (docs/general_mount.md Sec. 4): solve Z(theta) = sqrt(v) e^{i w},
-// sum_k e_k theta_k = u by damped Newton (backtracking on the residual norm, step length capped), written in the
-// Cartesian form (u, Re Z, Im Z) so that it stays smooth at Z = 0. Warm start from theta_guess (the previous sample of
-// a path): the solution found is the one on the guess's sheet. Errors: AngleNotFinite, InverseOutOfDomain
-// (v outside [rho_min^2, rho_max^2]), SingularJacobian (Newton met a fold), NoConvergence. Never returns NaN.
+/// Inverse of the derived transform (docs/general_mount.md Sec. 4): solve Z(theta) = sqrt(v) e^{i w},
+/// sum_k e_k theta_k = u by damped Newton (backtracking on the residual norm, step length capped), written in the
+/// Cartesian form (u, Re Z, Im Z) so that it stays smooth at Z = 0. Warm start from theta_guess (the previous sample of
+/// a path): the solution found is the one on the guess's sheet. Errors: AngleNotFinite, InverseOutOfDomain
+/// (v outside [rho_min^2, rho_max^2]), SingularJacobian (Newton met a fold), NoConvergence. Never returns NaN.
 template <class Scalar>
 Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Scalar u, Scalar v, Scalar w,
                                         const Vector3<Scalar>& theta_guess,
@@ -345,12 +345,12 @@ struct TrackInfo {
   Scalar min_fold_distance = 1;  ///< smallest general_fold_distance met along the path
 };
 
-// Inverse along a path by continuation (derived, docs/general_mount.md Sec. 4): sample k is solved by
-// general_inverse warm-started from sample k-1 (sample 0 from theta_start); a sample whose Newton fails is retried
-// through up to `max_substeps` evenly spaced intermediate targets. The path is rejected with SingularJacobian if
-// det d(u, X, Y)/dtheta changes sign between samples (the continuation jumped across a fold to the other sheet).
-// A sample more than max_jump (rad, infinity norm) away from its predecessor is rejected with NoConvergence.
-// theta_out must hold n entries. On failure info.solved is the index of the failing sample.
+/// Inverse along a path by continuation (derived, docs/general_mount.md Sec. 4): sample k is solved by
+/// general_inverse warm-started from sample k-1 (sample 0 from theta_start); a sample whose Newton fails is retried
+/// through up to `max_substeps` evenly spaced intermediate targets. The path is rejected with SingularJacobian if
+/// det d(u, X, Y)/dtheta changes sign between samples (the continuation jumped across a fold to the other sheet).
+/// A sample more than max_jump (rad, infinity norm) away from its predecessor is rejected with NoConvergence.
+/// theta_out must hold n entries. On failure info.solved is the index of the failing sample.
 template <class Scalar>
 Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>* uvw, int n,
                                              const Vector3<Scalar>& theta_start, Vector3<Scalar>* theta_out,

@@ -23,7 +23,7 @@
 
 namespace ffplan {
 
-/// The scalar type of a plan-like type (Plan<S>, GeneralPlan<S>, RetimedPlan<...>): the type of its T.
+/// The scalar type of a plan-like type (`Plan<S>`, `GeneralPlan<S>`, `RetimedPlan<...>`): the type of its T.
 template <class PlanT>
 using plan_scalar_t = typename std::decay<decltype(std::declval<const PlanT&>().T)>::type;
 
@@ -87,6 +87,7 @@ Status Limits<Scalar>::validate(Scalar* bad) const {
 /// Which kind of bound a result refers to.
 enum class BoundKind : int { None = 0, Torque, Rate, Acceleration, JointRange };
 
+/// Stable short name of a bound kind ("none", "torque", "rate", ...).
 constexpr const char* to_string(BoundKind k) {
   switch (k) {
     case BoundKind::None: return "none";
@@ -281,8 +282,8 @@ bool refined_peaks(F&& f, Scalar a, Scalar b, int n, Peaks<Scalar, M>& out) {
 /// Joint-angle ranges along the plan's path: q1(s), q2(s) from kPeakSamples = 2001 uniform samples of s in
 /// [0, 1] (s = (w - w_in) / (w_fin - w_in) for the analytic planners, t / T for the numeric one), each
 /// sampled extreme within 1 % refined by golden section to rounding; for the CM planner's paths q2 exactly,
-/// from the exact range of h (q2 = q2_in + sign (arccos h - arccos h_in), Eqs. 26c, 31-33). On JointRangeViolated, *where (if
-/// given) receives the worst excess: the joint, s, the plan's time there, q_j and the bound.
+/// from the exact range of h (q2 = q2_in + sign (arccos h - arccos h_in), Eqs. 26c, 31-33). On JointRangeViolated,
+/// *where (if given) receives the worst excess: the joint, s, the plan's time there, q_j and the bound.
 template <class PlanT>
 Status check_joint_ranges(const PlanT& pl, const Limits<plan_scalar_t<PlanT>>& lim,
                           RangeViolation<plan_scalar_t<PlanT>>* where = nullptr) {

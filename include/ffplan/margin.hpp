@@ -23,6 +23,7 @@ struct MarginChoice {
   Interval<Scalar> feasible{};  ///< the feasible b_4 interval it was chosen from
 };
 
+/// The b_4 of largest margin for a goal, within bounds (MarginChoice; the paper's quartic u(w)).
 template <class Scalar>
 Result<MarginChoice<Scalar>> max_margin_b4(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                            const Vector3<Scalar>& theta_fin,
@@ -58,6 +59,7 @@ struct ShapeChoice {
   Scalar margin = 0;         ///< the exact margin min_w (1 - |h(w)|) of the chosen shape
 };
 
+/// The shape of largest margin for a goal with u(w) of the given degree (4..11), b_4 within bounds (ShapeChoice).
 template <class Scalar>
 Result<ShapeChoice<Scalar>> max_margin_shape(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                              const Vector3<Scalar>& theta_fin, int degree,

@@ -152,11 +152,12 @@ struct NumericOptions {
   Scalar max_step = Scalar(2);       ///< largest change of any c_ij per iteration, rad
 };
 
-// Numeric fallback: q_i(t) = q_i_in + (q_i_fin - q_i_in) sigma(t/T) + sum_j c_ij B_j(t/T) (sigma the quintic
-// rest-to-rest law, B_j = 64 s^3 (1-s)^3 P_j(2s - 1)), theta_0(T) = theta_0_in + int Eq. 3 dt by composite Gauss-Legendre
-// quadrature (255 panels x 5 points; the integrand does not depend on theta_0), and the c of minimum norm with
-// theta_0(T) = theta_0_fin by Gauss-Newton: c <- J^T (J J^T)^-1 (J c - r), backtracking on |r|. Any r_0 >= 0.
-// theta_fin(0) is matched as an absolute angle (not mod 2 pi). NoConvergence when the goal is not met.
+/// Numeric fallback: q_i(t) = q_i_in + (q_i_fin - q_i_in) sigma(t/T) + sum_j c_ij B_j(t/T) (sigma the quintic
+/// rest-to-rest law, B_j = 64 s^3 (1-s)^3 P_j(2s - 1)), theta_0(T) = theta_0_in + int Eq. 3 dt by composite
+/// Gauss-Legendre quadrature (255 panels x 5 points; the integrand does not depend on theta_0), and the c of
+/// minimum norm with theta_0(T) = theta_0_fin by Gauss-Newton: c <- J^T (J J^T)^-1 (J c - r), backtracking on
+/// |r|. Any r_0 >= 0. theta_fin(0) is matched as an absolute angle (not mod 2 pi). NoConvergence when the goal
+/// is not met.
 template <class Scalar>
 Result<GeneralPlan<Scalar>> plan_numeric(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                          const Vector3<Scalar>& theta_fin, Scalar T,

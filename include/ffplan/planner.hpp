@@ -22,13 +22,14 @@ constexpr int kMaxShape = 8;
 constexpr int kPolyCap = 4 + kMaxShape;
 /// Supported maneuver durations, s (below 1 us the rates and torques lose physical meaning).
 constexpr double kMinDuration = 1e-6;
-constexpr double kMaxDuration = 1e9;
+constexpr double kMaxDuration = 1e9;  ///< longest supported maneuver duration, s
 /// Smallest travel of w = theta_1 the planner accepts, rad.
 constexpr double kMinJointTravel = 1e-9;
 /// Largest |h| a plan may reach (Eq. 27 with a margin of 1e-10): at |h| = 1 the joint rates of Eq. 26
 /// are 0/0, and within rounding of it they are not representable.
 constexpr double kHLimit = 1.0 - 1e-10;
 
+/// The polynomial type of a plan's paths (kPolyCap coefficients).
 template <class Scalar>
 using PlanPoly = Polynomial<Scalar, kPolyCap>;
 
@@ -341,7 +342,7 @@ Result<Plan<Scalar>> plan_with_shape(const SystemParams<Scalar>& params, const V
   return make_result(pl);
 }
 
-// Eqs. 28-31 with the quartic u(w) of the paper (one free coefficient, b_4).
+/// Eqs. 28-31 with the quartic u(w) of the paper (one free coefficient, b_4).
 template <class Scalar>
 Result<Plan<Scalar>> plan(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                           const Vector3<Scalar>& theta_fin, Scalar T, Scalar b4 = Scalar(1)) {
@@ -367,6 +368,7 @@ struct PlanPeaks {
   Vector2<Scalar> tau = Vector2<Scalar>::Zero();    ///< max |tau_1|, |tau_2|, N m
 };
 
+/// The peaks of a plan from n_samples uniform samples on [0, T].
 template <class Scalar>
 PlanPeaks<Scalar> peaks(const Plan<Scalar>& pl, int n_samples = 2001) {
   using std::fabs;

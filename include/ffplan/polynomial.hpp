@@ -176,7 +176,7 @@ struct Range {
   Scalar arg_min /**< where the minimum occurs */, arg_max;  ///< where the maximum occurs
 };
 
-// Exact range on [a, b]: end points and the real roots of p' (the paper's extremes of h, Eq. 32).
+/// Exact range on [a, b]: end points and the real roots of p' (the paper's extremes of h, Eq. 32).
 template <class Scalar, int Cap>
 Range<Scalar> range_on(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b) {
   using std::isfinite;

@@ -25,6 +25,7 @@ enum class Active : int {
   AngleLimit,  ///< the supported angle range |theta_0_fin| <= kMaxAngle (1e4 rad)
 };
 
+/// Stable short name of an active constraint ("none", "h=+1", ...).
 constexpr const char* to_string(Active a) {
   switch (a) {
     case Active::None: return "none";

@@ -28,6 +28,7 @@ struct AffineHN {
   int n_shape = 1;                 ///< number of shape coefficients e_k
 };
 
+/// AffineHN for fixed theta_in, theta_1_fin, theta_2_fin and n_shape (1..kMaxShape) shape coefficients.
 template <class Scalar>
 Result<AffineHN<Scalar>> affine_h_n(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                                     Scalar theta1_fin, Scalar theta2_fin, int n_shape) {

@@ -100,7 +100,7 @@ inline bool full_accelerations(const SystemParams<double>& p, const Eigen::Matri
 
 /// Applies the plan's feed-forward torques (computed with the plan's parameters) to a system with
 /// `true_params`, from rest at theta_in, and integrates both models over [0, T] with CVODE.
-/// PlanT: Plan<S> (CM mount) or GeneralPlan<S> (any mount point; include general_planner.hpp).
+/// PlanT: `Plan<S>` (CM mount) or `GeneralPlan<S>` (any mount point; include general_planner.hpp).
 template <class PlanT>
 Result<Simulation> simulate(const PlanT& pl, const SystemParams<double>& true_params,
                             const SimOptions& opt = SimOptions{}) {

@@ -33,6 +33,7 @@ enum class TimingMethod : int {
   Smooth,       ///< the time-optimal law averaged over a sliding window (continuous torques, bounded jerk)
 };
 
+/// Stable short name of a timing method.
 constexpr const char* to_string(TimingMethod m) {
   switch (m) {
     case TimingMethod::Quintic: return "quintic";

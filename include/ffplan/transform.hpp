@@ -11,6 +11,7 @@
 
 namespace ffplan {
 
+/// pi in Scalar.
 template <class Scalar>
 constexpr Scalar pi() {
   return Scalar(3.141592653589793238462643383279502884L);
@@ -68,7 +69,7 @@ Branch branch_of(const Vector3<Scalar>& theta) {
   return b;
 }
 
-// Eq. 25a-c: (u, v, w) from the absolute angles (defined for every configuration).
+/// Eq. 25a-c: (u, v, w) from the absolute angles (defined for every configuration).
 template <class Scalar>
 Vector3<Scalar> cm_forward(const CmCoefficients<Scalar>& a, const Vector3<Scalar>& theta) {
   using std::cos;
@@ -79,13 +80,13 @@ Vector3<Scalar> cm_forward(const CmCoefficients<Scalar>& a, const Vector3<Scalar
                          theta(1));                                                       // Eq. 25c
 }
 
-// Eq. 31 at a point: h = (v - alpha_1) / (2 alpha_3) = cos(theta_1 - theta_2).
+/// Eq. 31 at a point: h = (v - alpha_1) / (2 alpha_3) = cos(theta_1 - theta_2).
 template <class Scalar>
 Scalar cm_h(const CmCoefficients<Scalar>& a, Scalar v) {
   return (v - a.alpha1) / (Scalar(2) * a.alpha3);
 }
 
-// Eq. 26a-c on the given branch; outside Eq. 27 (|h| > 1) it fails instead of returning NaN.
+/// Eq. 26a-c on the given branch; outside Eq. 27 (|h| > 1) it fails instead of returning NaN.
 template <class Scalar>
 Result<Vector3<Scalar>> cm_inverse(const CmCoefficients<Scalar>& a, Scalar u, Scalar v, Scalar w,
                                    Branch branch = Branch{}) {
