@@ -29,6 +29,8 @@
 #include "ffplan/planner.hpp"
 #include "ffplan/lp.hpp"
 #include "ffplan/reachability.hpp"
+#include "ffplan/reachability_degree.hpp"
+#include "ffplan/margin.hpp"
 #include "ffplan/general_transform.hpp"
 #include "ffplan/general_planner.hpp"
 #include "ffplan/plan_request.hpp"

@@ -10,6 +10,7 @@
 #include "ffplan/general_planner.hpp"
 #include "ffplan/model.hpp"
 #include "ffplan/planner.hpp"
+#include "ffplan/margin.hpp"
 #include "ffplan/reachability.hpp"
 
 namespace ffplan {

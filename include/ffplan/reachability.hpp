@@ -391,5 +391,3 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
 
 }  // namespace ffplan
 
-#include "ffplan/reachability_degree.hpp"
-#include "ffplan/margin.hpp"
