@@ -16,6 +16,14 @@ Layout (see ``ffplan config-example``)::
               q_ddot_max_deg_s2 = [60, 60]                   # optional joint-acceleration bounds
               q1_range_deg = [-180, 180]                     # optional ranges of q1 = theta1 - theta0,
               q2_range_deg = [-90, 90]                       #   q2 = theta2 - theta1 (relative angles)
+    [maneuver] max_segments = 4                              # optional: > 1 plans a maneuver of up to this many
+               wrap = true                                   #   rest-to-rest segments (CM mount); wrap: the goal's
+                                                             #   attitude modulo 360 deg (false: exactly)
+
+With [maneuver] max_segments > 1 (``ffplan.plan_maneuver``): [timing] T_s is optional (the total; without it each
+segment at the paper example's pace, or the shortest within [limits]), [limits] may hold only the joint ranges
+q1_range_deg / q2_range_deg, and [shape] b4 and [planner] method = "numeric" do not apply (each segment's b4 is
+chosen by the maneuver planner).
 
 [params] r[0] is the mount point r0 (spacecraft CM to joint 1): 0 is the paper's CM mount, r0 > 0 plans
 with the general transform (and, with method "auto", the numeric planner where the analytic one refuses).
@@ -48,10 +56,11 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "planner": {"method": "method", "min_margin": "number"},
     "limits": {"tau_max_Nm": "pair", "q_dot_max_deg_s": "pair", "q_ddot_max_deg_s2": "pair", "q1_range_deg": "pair",
                "q2_range_deg": "pair"},
+    "maneuver": {"max_segments": "segments", "wrap": "bool"},
 }
-_OPTIONAL_SECTIONS = {"shape", "planner", "limits"}
+_OPTIONAL_SECTIONS = {"timing", "shape", "planner", "limits", "maneuver"}  # [timing]: its T_s is checked below
 _DEFAULTS = {("shape", "b4"): 1.0, ("planner", "method"): "auto", ("planner", "min_margin"): 0.0,
-             ("timing", "law"): "quintic"}
+             ("timing", "law"): "quintic", ("maneuver", "max_segments"): 1, ("maneuver", "wrap"): True}
 #: keys that may be absent (checked together after parsing)
 _OPTIONAL_KEYS = {("timing", "T_s"), ("timing", "duration"), ("limits", "tau_max_Nm"), ("limits", "q_dot_max_deg_s"),
                   ("limits", "q_ddot_max_deg_s2"), ("limits", "q1_range_deg"), ("limits", "q2_range_deg")}
@@ -59,6 +68,8 @@ METHODS = ("auto", "analytic", "numeric")
 #: [timing] law: the quintic of Eq. 17a, or a re-timing of its path under [limits] (ffplan.retime)
 LAWS = ("quintic", "time_optimal", "smooth")
 DURATIONS = ("minimum",)
+#: the largest [maneuver] max_segments: the core's capacity kMaxSegments (include/ffplan/maneuver.hpp)
+MAX_SEGMENTS = 8
 #: [limits] key -> (ffplan.Limits argument, factor from the file's unit to SI)
 _LIMIT_KEYS = {"tau_max_Nm": ("tau_max", 1.0), "q_dot_max_deg_s": ("q_dot_max", math.pi / 180),
                "q_ddot_max_deg_s2": ("q_ddot_max", math.pi / 180), "q1_range_deg": ("q_range", math.pi / 180),
@@ -92,8 +103,18 @@ class Maneuver:
     #: the [limits] table as an ffplan.Limits (None: no limits) and the [timing] law
     limits: Limits | None = None
     law: str = "quintic"
+    #: [maneuver]: the most rest-to-rest segments (1: the single plan of the paper) and whether the goal's attitude
+    #: counts modulo 2 pi; q_range: the [limits] joint ranges, rad, ((lo, hi) or None, (lo, hi) or None) or None
+    max_segments: int = 1
+    wrap: bool = True
+    q_range: tuple | None = None
     #: the file's values by (section, key), as written (degrees), for error messages
     values: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def is_maneuver(self) -> bool:
+        """Whether this file asks for a maneuver of several segments ([maneuver] max_segments > 1)."""
+        return self.max_segments > 1
 
     def describe_field(self, core_field: str | None) -> str | None:
         """The file's key and value of a core field name (``FfplanError.field``: "m1", "T", "theta_fin", ...),
@@ -144,6 +165,20 @@ def _choice(choices):
         return x
 
     return parse
+
+
+def _segments(x, where: str) -> int:
+    if isinstance(x, bool) or not isinstance(x, int):
+        raise ConfigError(f"{where} must be an integer (1 to {MAX_SEGMENTS}), got {_fmt(x)}")
+    if not 1 <= x <= MAX_SEGMENTS:
+        raise ConfigError(f"{where} must be between 1 and {MAX_SEGMENTS} (the core's capacity), got {x}")
+    return int(x)
+
+
+def _bool(x, where: str) -> bool:
+    if not isinstance(x, bool):
+        raise ConfigError(f"{where} must be true or false, got {_fmt(x)}")
+    return x
 
 
 def _pair(x, where: str) -> list[float]:
@@ -313,7 +348,8 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
                 raise ConfigError(f"{pre}missing {where}")
             try:
                 parse = {"vec3": _vec3, "number": _number, "method": _method, "pair": _pair,
-                         "duration": _choice(DURATIONS), "law": _choice(LAWS)}[kind]
+                         "duration": _choice(DURATIONS), "law": _choice(LAWS), "segments": _segments,
+                         "bool": _bool}[kind]
                 vals[(sec, key)] = parse(table[key], where)
             except ConfigError as e:
                 raise ConfigError(pre + str(e)) from None
@@ -328,21 +364,31 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
         where = describe_field(vals, e.field)
         raise ConfigError(f"{pre}{where or '[params]'}: {e}", str(e.code)) from None
     limits, T, law = None, vals.get(("timing", "T_s")), vals[("timing", "law")]
+    n_seg = int(vals[("maneuver", "max_segments")])
+    q_range = None
+    if n_seg > 1:
+        _check_maneuver(data, vals, p, pre)
     if "limits" in data:
+        bounds = [key for key in ("tau_max_Nm", "q_dot_max_deg_s") if ("limits", key) in vals]
+        only_ranges = n_seg > 1 and not bounds and ("limits", "q_ddot_max_deg_s2") not in vals
         for key in ("tau_max_Nm", "q_dot_max_deg_s"):
-            if ("limits", key) not in vals:
+            if ("limits", key) not in vals and not only_ranges:
                 raise ConfigError(f"{pre}missing [limits] {key} (torque and rate bounds are both required with "
-                                  "[limits])")
-        limits = _make_limits(vals, pre)
+                                  "[limits]" + ("" if n_seg == 1 else "; a maneuver may give the joint ranges alone")
+                                  + ")")
+        q_range = _q_range(vals, pre)
+        if not only_ranges:
+            limits = _make_limits(vals, pre)
     if ("timing", "duration") in vals and T is not None:
         raise ConfigError(f"{pre}[timing] T_s = {T:g} and duration = \"minimum\" disagree: give one of them")
     if limits is None:
+        need = "torque and rate bounds in [limits]" if "limits" in data else "a [limits] section"
         if ("timing", "duration") in vals:
-            raise ConfigError(f"{pre}[timing] duration = \"minimum\" needs a [limits] section (the shortest T within "
+            raise ConfigError(f"{pre}[timing] duration = \"minimum\" needs {need} (the shortest T within "
                               "which bounds?)")
         if law != "quintic":
-            raise ConfigError(f"{pre}[timing] law = {law!r} needs a [limits] section (it re-times the path under them)")
-        if T is None:
+            raise ConfigError(f"{pre}[timing] law = {law!r} needs {need} (it re-times the path under them)")
+        if T is None and n_seg == 1:
             raise ConfigError(f"{pre}missing [timing] T_s (or a [limits] section and duration = \"minimum\")")
     elif law != "quintic" and T is not None:
         raise ConfigError(f"{pre}[timing] T_s = {T:g} does not apply to law = {law!r}: that law's duration is the "
@@ -366,8 +412,38 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
         min_margin=float(min_margin),
         limits=limits,
         law=str(law),
+        max_segments=n_seg,
+        wrap=bool(vals[("maneuver", "wrap")]),
+        q_range=q_range,
         values=vals,
     )
+
+
+def _q_range(vals: dict, pre: str) -> tuple | None:
+    """The [limits] joint ranges in rad (None where a joint has none); each checked as lo < hi."""
+    out = []
+    for j, key in enumerate(("q1_range_deg", "q2_range_deg")):
+        r = vals.get(("limits", key))
+        if r is not None and not r[0] < r[1]:
+            raise ConfigError(f"{pre}[limits] {key} = {_fmt_list(r)}: the low end must be below the high end")
+        out.append(None if r is None else (math.radians(r[0]), math.radians(r[1])))
+    return None if out == [None, None] else tuple(out)
+
+
+def _check_maneuver(data: dict, vals: dict, p: dict, pre: str) -> None:
+    """What a maneuver of several segments ([maneuver] max_segments > 1) refuses: another mount than the CM, a b4 or
+    the numeric planner (the maneuver planner shapes each segment itself)."""
+    n = vals[("maneuver", "max_segments")]
+    if p["r"][0] != 0:
+        raise ConfigError(f"{pre}[maneuver] max_segments = {n} needs the arm on the spacecraft CM, [params] r[0] = 0 "
+                          f"(maneuvers of several segments are planned for the CM mount only), got r[0] = "
+                          f"{p['r'][0]:g}; use max_segments = 1")
+    if "b4" in (data.get("shape") or {}):
+        raise ConfigError(f"{pre}[shape] b4 = {vals[('shape', 'b4')]:g} does not apply to [maneuver] max_segments = {n} "
+                          "(the maneuver planner chooses each segment's b4 by maximum margin); remove it")
+    if vals[("planner", "method")] == "numeric":
+        raise ConfigError(f"{pre}[planner] method = \"numeric\" does not apply to [maneuver] max_segments = {n} "
+                          "(each segment is the paper's quartic); remove it or use \"auto\"")
 
 
 MAX_CONFIG_BYTES = 1 << 20  # 1 MiB

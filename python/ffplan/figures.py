@@ -19,7 +19,7 @@ from matplotlib.patches import Polygon  # noqa: E402
 from . import _core  # noqa: E402
 
 __all__ = ["body_positions", "spacecraft_half_side", "plot_all", "figure_makers", "write_gif", "FIGURES", "reach_map_figure",
-           "sensitivity_figure"]
+           "sensitivity_figure", "segment_marks", "joint_angles_figure", "maneuver_map_figure"]
 
 #: file name -> what it reproduces
 FIGURES = {
@@ -32,6 +32,37 @@ FIGURES = {
 
 _C_SC, _C_L1, _C_L2 = "#4d4d4d", "#1f77b4", "#d62728"
 _C_START, _C_GOAL = "#2ca02c", "#9467bd"
+_C_WAY = "#ff7f0e"  # waypoints of a maneuver
+
+
+def segment_marks(plan):
+    """The junctions of a plan-like object made of segments (an ``ffplan.Maneuver``): their times and poses.
+
+    Parameters
+    ----------
+    plan : ffplan.Plan, ffplan.GeneralPlan, ffplan.Maneuver or any object with ``T``
+        The plan; only objects with ``segment_times`` and ``waypoints`` have junctions.
+
+    Returns
+    -------
+    tuple of numpy.ndarray or None
+        (times (k + 1,), s, from 0 to T; waypoints (k + 1, 3), rad, from the start to the end), or None for a
+        plan of one segment.
+    """
+    times, way = getattr(plan, "segment_times", None), getattr(plan, "waypoints", None)
+    if times is None or way is None:
+        return None
+    return np.asarray(times, dtype=float), np.asarray(way, dtype=float)
+
+
+def _mark_segments(ax, plan, label=True):
+    """Segment boundaries of a maneuver as thin vertical lines on a time plot (one legend entry)."""
+    marks = segment_marks(plan)
+    if marks is None:
+        return
+    for k, t in enumerate(marks[0][1:-1]):
+        ax.axvline(t, color=_C_WAY, lw=0.9, ls=(0, (2, 2)), alpha=0.9, zorder=1,
+                   label="segment boundary (waypoint)" if label and k == 0 else None)
 
 
 def body_positions(params, theta) -> dict[str, np.ndarray]:
@@ -98,6 +129,10 @@ def _deg(x):
 
 def _plan_label(params, plan) -> str:
     """How the plan was made, for titles: b4 (analytic) or 'numeric planner'; the mount point when r0 > 0."""
+    marks = segment_marks(plan)
+    if marks is not None:
+        n = len(marks[0]) - 1
+        return f"maneuver of {n} segment{'s' if n != 1 else ''}, {n - 1} waypoint{'s' if n != 2 else ''}"
     law = getattr(plan, "method", None) if hasattr(plan, "base") else None  # a RetimedPlan: its path's label
     b4 = getattr(getattr(plan, "base", plan), "b4", None)
     what = "numeric planner" if b4 is None else r"$b_4$" + f" = {b4:g}"
@@ -108,12 +143,45 @@ def _plan_label(params, plan) -> str:
     return what
 
 
+def _time_legend(ax, plan):
+    """The legend of a time plot: inside (best place) for a plan, right of the axes for a maneuver, whose curves
+    fill the whole plot."""
+    if segment_marks(plan) is None:
+        ax.legend(loc="best", fontsize=9)
+        return
+    ax.figure.set_size_inches(9.6, 4.2)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8.5, frameon=False, borderaxespad=0.0)
+
+
+def _mark_waypoints(ax, params, plan, numbers=True):
+    """The end effector at each waypoint of a maneuver: orange diamonds numbered 1 .. k - 1."""
+    marks = segment_marks(plan)
+    if marks is None or len(marks[1]) < 3:
+        return
+    ee = body_positions(params, marks[1][1:-1])["ee"]
+    ax.plot(ee[:, 0], ee[:, 1], "D", color=_C_WAY, ms=5, mec="k", mew=0.5, zorder=6, ls="none",
+            label="waypoint (end effector)")
+    if numbers:
+        for k, (x, y) in enumerate(ee):
+            ax.annotate(f"{k + 1}", (x, y), textcoords="offset points", xytext=(4, 3), fontsize=7, color="k",
+                        zorder=7)
+
+
 def fig2_motion(params, traj, plan, n_snap=6):
-    """Fig. 2: snapshots at n_snap equally spaced instants, start and goal ghosted in every panel."""
+    """Fig. 2: snapshots at n_snap equally spaced instants (a maneuver: at its start, waypoints and end), start and
+    goal ghosted in every panel."""
     t = traj.t
-    idx = np.linspace(0, len(t) - 1, n_snap).round().astype(int)
     th_all = traj.theta
-    lo, hi = _workspace_limits(params, th_all[:: max(1, len(t) // 40)])
+    marks = segment_marks(plan)
+    if marks is not None:  # the junctions: the poses the maneuver rests in
+        snaps = [(float(tk), wk, f"start, t = {tk:.2f} s" if k == 0 else
+                  (f"end, t = {tk:.2f} s" if k == len(marks[0]) - 1 else f"waypoint {k}, t = {tk:.2f} s"))
+                 for k, (tk, wk) in enumerate(zip(*marks))]
+    else:
+        idx = np.linspace(0, len(t) - 1, n_snap).round().astype(int)
+        snaps = [(float(t[i]), th_all[i], f"t = {t[i]:.2f} s") for i in idx]
+    n_snap = len(snaps)
+    lo, hi = _workspace_limits(params, np.vstack([th_all[:: max(1, len(t) // 40)]] + [s[1][None] for s in snaps]))
     ee_path = body_positions(params, th_all)["ee"]
     ncol = 3
     nrow = int(np.ceil(n_snap / ncol))
@@ -122,16 +190,17 @@ def fig2_motion(params, traj, plan, n_snap=6):
         if k >= n_snap:
             ax.axis("off")
             continue
-        i = idx[k]
+        t_k, th_k, what = snaps[k]
         _draw_pose(ax, params, th_all[0], color_sc=_C_START, color1=_C_START, color2=_C_START, alpha=0.55, ls="--",
                    lw=1.5, label="start", zorder=1)
         _draw_pose(ax, params, plan.theta_fin, color_sc=_C_GOAL, color1=_C_GOAL, color2=_C_GOAL, alpha=0.55,
                    ls=":", lw=1.8, label="goal", zorder=1)
         ax.plot(ee_path[:, 0], ee_path[:, 1], color="0.6", lw=0.8, ls="-", zorder=1, label="end-effector path")
-        _draw_pose(ax, params, th_all[i], label=None, zorder=3)
+        _mark_waypoints(ax, params, plan)
+        _draw_pose(ax, params, th_k, label=None, zorder=3)
         ax.plot(0, 0, marker="+", color="k", ms=10, mew=1.5, zorder=5, label="system CM (fixed)")
-        th = _deg(th_all[i])
-        ax.set_title(f"t = {t[i]:.2f} s\n" + r"$\theta$ = " + f"({th[0]:.1f}, {th[1]:.1f}, {th[2]:.1f})°", fontsize=9.5)
+        th = _deg(th_k)
+        ax.set_title(f"{what}\n" + r"$\theta$ = " + f"({th[0]:.1f}, {th[1]:.1f}, {th[2]:.1f})°", fontsize=9.5)
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal")
@@ -146,7 +215,7 @@ def fig2_motion(params, traj, plan, n_snap=6):
 
     handles += [Line2D([], [], color=_C_L1, lw=4), Line2D([], [], color=_C_L2, lw=4)]
     labels += ["upper arm (link 1)", "forearm (link 2)"]
-    fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=8.5, frameon=False)
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 7), fontsize=8.5, frameon=False)
     fig.suptitle("Fig. 2 (reproduced): motion of the free-floating space manipulator, "
                  + r"$\theta_0$: " + f"{_deg(plan.theta_in[0]):.0f}° → {_deg(plan.theta_fin[0]):.0f}°, "
                  + f"T = {plan.T:g} s, " + _plan_label(params, plan), fontsize=11)
@@ -175,7 +244,14 @@ def fig3_angles(traj, plan):
         ax.plot([plan.T], [_deg(plan.theta_fin[j])], "D", color=c, ms=5, mfc="none")
     ax.plot([], [], "o", color="0.4", ms=5, label="start")
     ax.plot([], [], "D", color="0.4", ms=5, mfc="none", label="goal")
-    ax.legend(loc="best", fontsize=9)
+    marks = segment_marks(plan)
+    if marks is not None and len(marks[0]) > 2:
+        tw, wp = marks[0][1:-1], _deg(marks[1][1:-1])
+        for j in range(3):
+            ax.plot(tw, wp[:, j], "D", color=_C_WAY, ms=5, mec="k", mew=0.5, zorder=5,
+                    label="waypoint" if j == 0 else None)
+    _mark_segments(ax, plan)
+    _time_legend(ax, plan)
     fig.tight_layout()
     return fig
 
@@ -203,7 +279,8 @@ def fig4_rates(traj, plan, limits=None):
         top = max(max(b), np.max(np.abs(_deg(traj.q_dot))), np.max(np.abs(_deg(traj.theta_dot[:, 0]))))
         ax.set_ylim(-1.35 * top, 1.35 * top)
     ax.plot(traj.t, _deg(traj.theta_dot[:, 0]), color=_C_SC, lw=2, ls="--", label=r"$\dot\theta_0$ (spacecraft)")
-    ax.legend(loc="best", fontsize=9)
+    _mark_segments(ax, plan)
+    _time_legend(ax, plan)
     fig.tight_layout()
     return fig
 
@@ -216,11 +293,14 @@ def _fig_torque(traj, plan, j, title, color, label, limits=None):
         _bound_lines(ax, b, "k", r"$|\tau_" + f"{j + 1}" + r"| \leq$" + f" {b:.4g} N m ([limits])")
         top = max(b, np.max(np.abs(traj.tau[:, j])))
         ax.set_ylim(-1.35 * top, 1.35 * top)
+    _mark_segments(ax, plan)
     k = int(np.argmax(np.abs(traj.tau[:, j])))
     ax.plot(traj.t[k], traj.tau[k, j], "o", color=color, ms=5)
+    right = traj.t[k] > 0.75 * plan.T  # near the end: the label to the left of the peak, inside the axes
     ax.annotate(f"peak {abs(traj.tau[k, j]):.3f} N m", (traj.t[k], traj.tau[k, j]), textcoords="offset points",
-                xytext=(8, -12 if traj.tau[k, j] > 0 else 8), fontsize=8.5)
-    ax.legend(loc="best", fontsize=9)
+                xytext=(-8 if right else 8, -12 if traj.tau[k, j] > 0 else 8), ha="right" if right else "left",
+                fontsize=8.5)
+    _time_legend(ax, plan)
     fig.tight_layout()
     return fig
 
@@ -236,14 +316,19 @@ def fig6_tau1(traj, plan, limits=None):
 
 
 def write_gif(params, traj, plan, path, frames=48, fps=12, dpi=80, on_frame=None):
-    """Animated GIF of the motion (Pillow writer): the pose, the end-effector trail and the clock.
+    """Animated GIF of the motion (Pillow writer): the pose, the end-effector trail and the clock; for a maneuver
+    also its waypoints (ghosted poses, numbered end effectors) and the segment flown.
 
     on_frame, if given, is called once per frame drawn (for a progress bar)."""
     n = len(traj.t)
     idx = np.linspace(0, n - 1, frames).round().astype(int)
-    lo, hi = _workspace_limits(params, traj.theta[:: max(1, n // 40)])
+    marks = segment_marks(plan)
+    way = [] if marks is None else list(marks[1][1:-1])
+    lo, hi = _workspace_limits(params, np.vstack([traj.theta[:: max(1, n // 40)]] + [w[None] for w in way]))
     ee = body_positions(params, traj.theta)["ee"]
-    fig, ax = plt.subplots(figsize=(5, 5))
+    fig, ax = plt.subplots(figsize=(5, 5) if marks is None else (5, 5.8))
+    if marks is not None:
+        fig.subplots_adjust(bottom=0.22, top=0.9)
 
     def draw(k):
         ax.clear()
@@ -252,19 +337,26 @@ def write_gif(params, traj, plan, path, frames=48, fps=12, dpi=80, on_frame=None
                    ls="--", lw=1.5, label="start", zorder=1)
         _draw_pose(ax, params, plan.theta_fin, color_sc=_C_GOAL, color1=_C_GOAL, color2=_C_GOAL, alpha=0.5, ls=":",
                    lw=1.8, label="goal", zorder=1)
+        _mark_waypoints(ax, params, plan)
         ax.plot(ee[: i + 1, 0], ee[: i + 1, 1], color="0.5", lw=1)
         _draw_pose(ax, params, traj.theta[i], zorder=3)
         ax.plot(0, 0, marker="+", color="k", ms=10, mew=1.5, zorder=5, label="system CM")
         th = _deg(traj.theta[i])
-        ax.set_title(f"ffplan: t = {traj.t[i]:5.2f} s   " + r"$\theta$ = " + f"({th[0]:.1f}, {th[1]:.1f}, {th[2]:.1f})°",
-                     fontsize=9.5)
+        seg = "" if marks is None else \
+            f"segment {min(int(np.searchsorted(marks[0], traj.t[i], side='right')), len(marks[0]) - 1)}/" \
+            f"{len(marks[0]) - 1}\n"
+        ax.set_title(seg + f"ffplan: t = {traj.t[i]:5.2f} s   " + r"$\theta$ = "
+                     + f"({th[0]:.1f}, {th[1]:.1f}, {th[2]:.1f})°", fontsize=9.5)
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.grid(True, lw=0.3, alpha=0.5)
-        ax.legend(loc="upper left", fontsize=7.5)
+        if marks is None:
+            ax.legend(loc="upper left", fontsize=7.5)
+        else:  # below the axes: the waypoints may lie anywhere in the workspace
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=7.5, frameon=False)
         return []
 
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
@@ -273,16 +365,70 @@ def write_gif(params, traj, plan, path, frames=48, fps=12, dpi=80, on_frame=None
     plt.close(fig)
 
 
-def figure_makers(params, plan, traj, limits=None) -> dict:
+def joint_angles_figure(traj, plan, q_range=None):
+    """The joint angles q1 = theta1 - theta0, q2 = theta2 - theta1 over time, with their ranges (dashed) and, for a
+    maneuver, the segment boundaries and waypoints.
+
+    Parameters
+    ----------
+    traj : ffplan.Trajectory
+        Samples of the plan.
+    plan : plan-like (ffplan.Plan, ffplan.Maneuver, ...)
+        The plan (T; segment_times and waypoints for a maneuver).
+    q_range : tuple or None
+        ((q1_lo, q1_hi) or None, (q2_lo, q2_hi) or None), rad, or None.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (the caller saves and closes it).
+    """
+    fig, ax = _time_axes("Joint angles (relative): the joint ranges hold along the whole motion", "angle (deg)",
+                         plan.T)
+    q = _deg(traj.q)
+    rng = [None, None] if q_range is None else [None if r is None else tuple(float(x) for x in r) for r in q_range]
+    shared = rng[0] is not None and rng[0] == rng[1]
+    for j, c in ((0, _C_L1), (1, _C_L2)):
+        ax.plot(traj.t, q[:, j], color=c, lw=2, label=[r"$q_1 = \theta_1 - \theta_0$ (joint 1)",
+                                                      r"$q_2 = \theta_2 - \theta_1$ (joint 2)"][j])
+        r = rng[j]
+        if r is not None and not (shared and j == 1):
+            name = "range of q1, q2" if shared else f"range of q{j + 1}"
+            for k, b in enumerate(r):
+                if np.isfinite(b):
+                    ax.axhline(_deg(b), color=_C_BOUND_LINE if shared else c, lw=1.1, ls=(0, (5, 3)), alpha=0.85,
+                               label=f"{name}: [{_deg(r[0]):g}, {_deg(r[1]):g}]°" if k == 0 else None)
+    marks = segment_marks(plan)
+    if marks is not None and len(marks[0]) > 2:
+        from ._core import relative_angles
+
+        qw = _deg(np.array([relative_angles(w) for w in marks[1][1:-1]]))
+        for j in range(2):
+            ax.plot(marks[0][1:-1], qw[:, j], "D", color=_C_WAY, ms=5, mec="k", mew=0.5, zorder=5,
+                    label="waypoint" if j == 0 else None)
+    _mark_segments(ax, plan)
+    _time_legend(ax, plan)
+    fig.tight_layout()
+    return fig
+
+
+def figure_makers(params, plan, traj, limits=None, q_range=None) -> dict:
     """File name -> a function drawing that figure (Figs. 2-6), for writing them one at a time; with limits (an
-    ffplan.Limits) the rate and torque bounds are drawn as dashed lines on Figs. 4-6."""
-    return {
+    ffplan.Limits) the rate and torque bounds are drawn as dashed lines on Figs. 4-6. For a maneuver (a plan with
+    ``segment_times`` and ``waypoints``) the figures mark its waypoints and segment boundaries, and
+    joint_angles.png shows q1, q2 against ``q_range`` (rad, as in ``ffplan.plan_maneuver``; default: the ranges of
+    limits)."""
+    makers = {
         "fig2_motion.png": lambda: fig2_motion(params, traj, plan),
         "fig3_angles.png": lambda: fig3_angles(traj, plan),
         "fig4_rates.png": lambda: fig4_rates(traj, plan, limits),
         "fig5_tau2_forearm.png": lambda: fig5_tau2(traj, plan, limits),
         "fig6_tau1_upper_arm.png": lambda: fig6_tau1(traj, plan, limits),
     }
+    if segment_marks(plan) is not None:
+        rng = q_range if q_range is not None else (None if limits is None else limits.q_range)
+        makers["joint_angles.png"] = lambda: joint_angles_figure(traj, plan, rng)
+    return makers
 
 
 def plot_all(params, plan, traj, out_dir, gif=True, dpi=120) -> list[Path]:

@@ -261,9 +261,13 @@ def print_limits(lim: dict) -> None:
     print(f"    peak usage (peak / bound, {src}): " + ", ".join(parts[:2]))
     for k in range(2, len(parts), 2):
         print("      " + ", ".join(parts[k:k + 2]))
-    rng = b["q_range_deg"]
-    ext = lim["q_extremes_deg"]
-    print("    joint angles: " + ", ".join(
+    print_joint_extremes(lim["q_extremes_deg"], b["q_range_deg"], "    ")
+
+
+def print_joint_extremes(ext, rng, indent: str = "  ") -> None:
+    """The line "joint angles: q1 in [lo, hi] deg (range [a, b]), q2 ..." of the extremes reached (deg) and the
+    ranges (deg; None where a joint has none)."""
+    print(f"{indent}joint angles: " + ", ".join(
         f"q{j + 1} in [{ext[j][0]:.2f}, {ext[j][1]:.2f}] deg" +
         ("" if rng is None or rng[j] is None else f" (range [{rng[j][0]:g}, {rng[j][1]:g}])") for j in range(2)))
 

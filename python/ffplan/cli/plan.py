@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -9,10 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import _core, export
-from ..config import Maneuver, load_config
+from ..config import MAX_SEGMENTS, Maneuver, load_config
 from . import format as fmt
-from .args import EPILOG, add_outputs
-from .common import EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, Fail, OutputDir, core_failure, plan_maneuver, \
+from .args import EPILOG, add_outputs, int_in
+from .common import EXIT_OK, EXIT_RUNTIME, EXIT_UNPLANNABLE, EXIT_USAGE, Fail, OutputDir, core_failure, plan_maneuver, \
     prepare_outputs, progress
 from .reach import PAPER_B4_BOUNDS, general_reach
 
@@ -36,17 +37,86 @@ def register(sub) -> None:
                         "under 1e-3 get a warning). r[0] is the mount point r0: 0 is the paper's CM mount, r0 > 0 plans with the general "
                         "transform, and with method auto the numeric planner takes over where the analytic one "
                         "refuses; the summary says which made the plan. Start from `ffplan config-example > my.toml` "
-                        "or `ffplan config-example offset_mount > my.toml`."),
+                        "or `ffplan config-example offset_mount > my.toml`. [maneuver] max_segments > 1 (or --max-segments) plans a "
+                        "maneuver of up to that many rest-to-rest segments through waypoints (CM mount): any final "
+                        "attitude within the [limits] joint ranges; the summary lists each segment's waypoint, duration "
+                        "and margin and the lower bound on the number of segments (`ffplan config-example "
+                        "maneuver_example`)."),
                         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     pp.add_argument("--config", metavar="FILE.toml", type=Path, required=True, help="the maneuver file")
+    pp.add_argument("--max-segments", metavar="N", type=int_in(1, MAX_SEGMENTS, "the number of segments "),
+                    default=None, help="plan a maneuver of up to N rest-to-rest segments (1 to "
+                    f"{MAX_SEGMENTS}; overrides [maneuver] max_segments; 1: the single plan of the paper)")
+    pp.add_argument("--wrap", action=argparse.BooleanOptionalAction, default=None,
+                    help="with a maneuver: the goal's attitude counts modulo 360 deg (--wrap, the default) or exactly "
+                         "(--no-wrap); overrides [maneuver] wrap")
     add_outputs(pp, trajectory=True)
     pp.set_defaults(run=run)
 
 
 def run(args) -> int:
     out = prepare_outputs(args)
-    m = load_config(args.config)
-    return run_maneuver(m, out, args, title=f"maneuver {args.config}")
+    m, option = with_options(load_config(args.config), args)
+    if m.is_maneuver:
+        from .maneuver import run_segments
+
+        return run_segments(m, out, args, title=f"maneuver {args.config}, up to {m.max_segments} segments",
+                            option=option)
+    try:
+        return run_maneuver(m, out, args, title=f"maneuver {args.config}")
+    except Fail as f:
+        if f.exit_code == EXIT_UNPLANNABLE and m.params.r[0] == 0 and f.error_code in _BEYOND_ONE_SEGMENT:
+            raise Fail(f"{f}; a maneuver of several segments may reach it: --max-segments {MAX_SEGMENTS // 2} (or "
+                       f"[maneuver] max_segments)", f.exit_code, error_code=f.error_code, category=f.category) from None
+        raise
+
+
+#: refusals of a single CM plan that a maneuver of several segments may overcome (the goal beyond one segment)
+_BEYOND_ONE_SEGMENT = ("HOutOfRange", "Unreachable", "JointDoesNotMove")
+
+
+def with_options(m: Maneuver, args) -> tuple[Maneuver, str]:
+    """The maneuver file with --max-segments and --wrap applied, and how the budget was set (for messages).
+
+    Parameters
+    ----------
+    m : ffplan.config.Maneuver
+        The file's maneuver.
+    args : argparse.Namespace
+        The options (max_segments, wrap: None when not given).
+
+    Returns
+    -------
+    tuple of (ffplan.config.Maneuver, str)
+        The maneuver and "--max-segments" or "[maneuver] max_segments".
+
+    Raises
+    ------
+    Fail
+        --max-segments > 1 for a file a maneuver cannot serve (r0 > 0, the numeric planner), exit 2.
+    """
+    option = "[maneuver] max_segments"
+    if args.wrap is not None:
+        m = dataclasses.replace(m, wrap=bool(args.wrap))
+    if args.max_segments is None or args.max_segments == m.max_segments:
+        return m, option
+    option = "--max-segments"
+    n = args.max_segments
+    if n > 1:
+        if m.params.r[0] != 0:
+            raise Fail(f"--max-segments {n} needs the arm on the spacecraft CM ([params] r[0] = 0; maneuvers of several "
+                       f"segments are planned for the CM mount only); {m.source} has r[0] = {m.params.r[0]:g}",
+                       EXIT_USAGE)
+        if m.method == "numeric":
+            raise Fail(f"--max-segments {n} does not apply to [planner] method = \"numeric\" in {m.source} (each "
+                       "segment is the paper's quartic)", EXIT_USAGE)
+    elif m.limits is None and m.q_range is not None:
+        raise Fail(f"--max-segments 1 plans the single plan of the paper, which needs torque and rate bounds in "
+                   f"[limits] of {m.source} (it has joint ranges only)", EXIT_USAGE)
+    elif m.T is None and m.limits is None:
+        raise Fail(f"--max-segments 1 plans the single plan of the paper, which needs [timing] T_s in {m.source}",
+                   EXIT_USAGE)
+    return dataclasses.replace(m, max_segments=n), option
 
 
 def example_reach(m: Maneuver) -> dict | None:
@@ -101,8 +171,9 @@ def write_outputs(m: Maneuver, pl, uniform, traj, summary: dict, out: OutputDir,
         return list(out.written)
     from .. import figures  # matplotlib only when drawing
 
-    makers = figures.figure_makers(m.params, pl, uniform, limits=m.limits)
-    frames = 48
+    makers = figures.figure_makers(m.params, pl, uniform, limits=m.limits, q_range=m.q_range)
+    marks = figures.segment_marks(pl)
+    frames = 48 if marks is None else min(192, max(48, 16 * (len(marks[0]) - 1)))  # a maneuver: >= 16 per segment
     bar = progress(len(makers) + (frames if not args.no_gif else 0), "figures")
     try:
         for name, make in makers.items():
@@ -117,10 +188,11 @@ def write_outputs(m: Maneuver, pl, uniform, traj, summary: dict, out: OutputDir,
         [p for p in out.written if p.suffix not in (".png", ".gif")]
 
 
-def plan_check(m: Maneuver, chk, traj) -> str | None:
+def plan_check(m: Maneuver, chk, traj, goal=None) -> str | None:
     """Why the plan cannot be trusted, or None: the CVODE check of Eq. 3 along the plan (chk.max_error), the
-    attitude CVODE reaches at T and the plan's own last sample, each against the requested goal."""
-    goal = np.asarray(m.theta_fin, dtype=float)
+    attitude CVODE reaches at T and the plan's own last sample, each against the requested goal (or ``goal``, rad:
+    a maneuver's end, the goal plus whole turns)."""
+    goal = np.asarray(m.theta_fin if goal is None else goal, dtype=float)
     miss_sample = float(np.max(np.abs(np.asarray(traj.theta)[-1] - goal)))
     miss_cvode = abs(float(chk.theta0_final) - float(goal[0]))
     for what, err in (("the CVODE check of Eq. 3 along the plan differs by", float(chk.max_error)),
