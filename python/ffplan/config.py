@@ -476,6 +476,7 @@ EXAMPLES = {
     "paper_example": "the paper's Section IV example (Table 1, arm on the spacecraft CM, r0 = 0)",
     "offset_mount": "the same maneuver with the arm mounted r0 = 0.5 m from the spacecraft CM",
     "limits_example": "the paper's path under torque, rate and joint-range limits, in the shortest time",
+    "maneuver_example": "any final attitude through waypoints: 10 -> 150 deg with the arm back in its pose",
 }
 
 

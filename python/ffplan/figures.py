@@ -576,3 +576,97 @@ def sensitivity_figure(records, title_extra=""):
                  + (f", {title_extra}" if title_extra else ""), fontsize=11)
     fig.tight_layout(rect=(0, 0.07, 1, 0.95))
     return fig
+
+
+# ---- maneuver map (ffplan maneuver-map) ----------------------------------------------------------
+
+_C_REFUSED, _C_ONE = "#d62728", "#fdd0a2"
+
+
+def maneuver_map_figure(rows, *, max_segments, start_deg, goal_q_deg, q_range_deg, wrap=True):
+    """Segments needed for every final attitude (left) and their distribution (right), from the rows of
+    ``ffplan maneuver-map``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One per final attitude: theta0_fin_deg, segments (None if refused), lower_bound_segments,
+        one_segment_quartic, refused (the error code or None).
+    max_segments : int
+        The segment budget (refused goals are drawn above it).
+    start_deg : sequence of 3 float
+        Start angles, deg (for the title).
+    goal_q_deg : sequence of 2 float
+        Goal arm pose q1, q2, deg (for the title).
+    q_range_deg : list or None
+        Joint ranges, deg ([lo, hi] or None per joint), for the title.
+    wrap : bool
+        Whether the attitude counts modulo 360 deg (for the title).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (the caller saves and closes it).
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    x = np.array([r["theta0_fin_deg"] for r in rows])
+    n = np.array([np.nan if r["segments"] is None else r["segments"] for r in rows], dtype=float)
+    lb = np.array([np.nan if r["lower_bound_segments"] is None else r["lower_bound_segments"] for r in rows],
+                  dtype=float)
+    one = np.array([bool(r["one_segment_quartic"]) for r in rows])
+    refused = np.isnan(n)
+    step = float(np.median(np.diff(x))) if len(x) > 1 else 1.0
+    fig, (ax, ah) = plt.subplots(1, 2, figsize=(12.5, 5.0), gridspec_kw={"width_ratios": [4.2, 1]})
+    top = max_segments + 1.0
+    for xs in x[one]:  # goals one quartic segment reaches (no joint ranges)
+        ax.axvspan(xs - step / 2, xs + step / 2, color=_C_ONE, lw=0, zorder=0)
+    ok = ~refused
+    ax.bar(x[ok], n[ok], width=step, color=_C_L1, alpha=0.85, lw=0, zorder=2)
+    ax.step(x, lb, where="mid", color="k", lw=1.3, zorder=3)
+    if refused.any():
+        ax.plot(x[refused], np.full(refused.sum(), top - 0.35), "x", color=_C_REFUSED, ms=4, mew=1.0, zorder=4)
+    ax.set_xlim(x[0] - step / 2, x[-1] + step / 2)
+    ax.set_ylim(0, top)
+    ax.set_yticks(range(0, max_segments + 1))
+    ax.set_xticks(np.arange(-180, 181, 45))
+    ax.set_xlabel(r"final spacecraft attitude $\theta_0^{fin}$ (deg)" + (" (modulo 360°)" if wrap else ""))
+    ax.set_ylabel("rest-to-rest segments needed")
+    ax.grid(True, axis="y", lw=0.3, alpha=0.6)
+    ax.axhline(max_segments, color="0.4", lw=0.8, ls=":")
+    x_start = (float(start_deg[0]) + 180.0) % 360.0 - 180.0 if wrap else float(start_deg[0])
+    ax.axvline(x_start, color=_C_START, lw=1.2, ls="--", zorder=3)
+    handles = [Patch(facecolor=_C_L1, alpha=0.85, label="segments of the maneuver found"),
+               Line2D([], [], color="k", lw=1.3, label="lower bound (joint ranges, Eq. 25a)"),
+               Line2D([], [], color="0.4", lw=0.8, ls=":", label=f"max_segments = {max_segments}"),
+               Line2D([], [], color=_C_REFUSED, marker="x", ls="none", label=f"refused ({int(refused.sum())})"),
+               Patch(facecolor=_C_ONE, label="one quartic segment reaches it (no ranges)"),
+               Line2D([], [], color=_C_START, lw=1.2, ls="--", label="start attitude")]
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=8.5,
+              frameon=False)
+    # the distribution
+    ks = np.arange(1, max_segments + 1)
+    counts = [int(np.sum(n[ok] == k)) for k in ks]
+    ah.barh(ks, counts, color=_C_L1, alpha=0.85, height=0.7)
+    if refused.any():
+        ah.barh([top - 0.35], [int(refused.sum())], color=_C_REFUSED, alpha=0.85, height=0.5)
+    for k, c in zip(ks, counts):
+        if c:
+            ah.annotate(str(c), (c, k), textcoords="offset points", xytext=(3, -3), fontsize=8)
+    if refused.any():
+        ah.annotate(f"{int(refused.sum())} refused", (int(refused.sum()), top - 0.35), textcoords="offset points",
+                    xytext=(3, -3), fontsize=8, color=_C_REFUSED)
+    ah.set_ylim(0, top)
+    ah.set_yticks(range(0, max_segments + 1))
+    ah.set_xlabel("final attitudes")
+    ah.set_xlim(0, 1.35 * max(counts + [int(refused.sum()), 1]))
+    ah.grid(True, axis="x", lw=0.3, alpha=0.6)
+    ah.set_title("distribution", fontsize=9.5)
+    rng = ", ".join(f"q{j + 1} " + ("unbounded" if q_range_deg is None or q_range_deg[j] is None else
+                                    f"in [{q_range_deg[j][0]:g}, {q_range_deg[j][1]:g}]°") for j in range(2))
+    fig.suptitle("Segments needed for every final attitude: start " + r"$\theta$" + " = ("
+                 + ", ".join(f"{v:g}" for v in start_deg) + ")°, arm ending at q = ("
+                 + ", ".join(f"{v:g}" for v in goal_q_deg) + ")°, " + rng, fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    return fig

@@ -2,9 +2,11 @@
 
 Commands (modules of this package):
   example         the paper's Section IV example: summary, Figs. 2-6, GIF, trajectory files  (example.py)
-  plan            the same for a maneuver file (TOML; see ``ffplan config-example``); any mount point r0  (plan.py)
+  plan            the same for a maneuver file (TOML; see ``ffplan config-example``); any mount point r0  (plan.py);
+                  [maneuver] max_segments > 1: a maneuver of several rest-to-rest segments  (maneuver.py)
   reach           exact reachable final attitudes and b4 ranges (Eqs. 27, 31), map of (theta0_fin, b4);
                   for r0 > 0 the general-mount sets  (reach.py)
+  maneuver-map    segments needed for every final attitude (maneuvers of several segments, CM mount)  (maneuver_map.py)
   sensitivity     final errors of the feed-forward torques when the real parameters differ (CVODE)  (sensitivity.py)
   config-example  print a shipped example maneuver file (paper_example, offset_mount)  (config_example.py)
 
@@ -22,14 +24,14 @@ import sys
 from .. import _core
 from ..config import ConfigError
 from ..campaign import cli as campaign_cli
-from . import config_example, example, plan, reach, sensitivity
+from . import config_example, example, maneuver_map, plan, reach, sensitivity
 from . import format as fmt
 from .args import EPILOG, JSON_ERRORS, Parser
 from .common import EXIT_INTERRUPTED, EXIT_RUNTIME, EXIT_USAGE, Fail, core_failure
 
 __all__ = ["main", "build_parser"]
 
-COMMANDS = (example, plan, reach, sensitivity, config_example, campaign_cli)
+COMMANDS = (example, plan, reach, maneuver_map, sensitivity, config_example, campaign_cli)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -20,7 +20,9 @@ outputs (in --out, default ./ffplan-out/; each written to a temporary file, then
   trajectory.csv, trajectory.json              the sampled trajectory (column units in the names)
   joint_trajectory.yaml                        the arm joints as a ROS 2 trajectory_msgs/JointTrajectory
   attitude.aem                                 the spacecraft attitude as a CCSDS AEM (quaternions about z)
+  joint_angles.png                             (a maneuver) q1, q2 with their ranges, waypoints marked
   reach_map.png, reach_map.csv                 (reach) feasible (theta0_fin, b4) of the quartic u(w)
+  maneuver_map.png, maneuver_map.csv           (maneuver-map) segments needed for every final attitude
   sensitivity.png                              (sensitivity) final errors vs parameter error
 shipped maneuver files (ffplan config-example NAME > NAME.toml):
   paper_example.toml   the paper's Section IV example (Table 1, arm on the spacecraft CM, r0 = 0)
@@ -29,6 +31,8 @@ shipped maneuver files (ffplan config-example NAME > NAME.toml):
                        numeric planner makes the plan ([planner] method = "auto")
   limits_example.toml  the paper's path under [limits] (torque, rate, q1 range) in the shortest quintic time;
                        [timing] law = "time_optimal" or "smooth" re-times the path instead
+  maneuver_example.toml  10 -> 150 deg with the arm back in its pose: a maneuver of several segments
+                       ([maneuver] max_segments = 8) within joint ranges, waypoints listed
 figures need matplotlib and pillow: pip install 'ffplan[plot]' (or pass --no-figures)
 exit codes: 0 ok; 1 a numerical failure or an output that cannot be written; 2 bad usage, option or value
             (in a file or an option); 3 the goal cannot be planned (infeasible); 130 interrupted

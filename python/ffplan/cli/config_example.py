@@ -14,7 +14,7 @@ def register(sub) -> None:
                             f"{k}: {v}" for k, v in EXAMPLES.items()) + "."))
     ce.add_argument("name", nargs="?", default="paper_example", choices=list(EXAMPLES),
                     help="which file (default: paper_example; offset_mount: the arm 0.5 m from the spacecraft CM; limits_example: "
-                         "[limits] and the shortest duration)")
+                         "[limits] and the shortest duration; maneuver_example: several segments to any attitude)")
     ce.set_defaults(run=run)
 
 

@@ -54,13 +54,18 @@ def lower_bound_of(e: _core.FfplanError) -> int | None:
     return None if hit is None else int(hit.group(1))
 
 
-def _range_text(m: Maneuver, j: int) -> str:
+#: how a joint range is named in messages: the maneuver file's key (the command line's option for maneuver-map)
+RANGE_KEY = "[limits] q{j}_range_deg = "
+
+
+def _range_text(m: Maneuver, j: int, key: str = RANGE_KEY) -> str:
     r = None if m.q_range is None else m.q_range[j]
     return f"q{j + 1} unbounded" if r is None else \
-        f"[limits] q{j + 1}_range_deg = [{math.degrees(r[0]):g}, {math.degrees(r[1]):g}]"
+        f"{key.format(j=j + 1)}[{math.degrees(r[0]):g}, {math.degrees(r[1]):g}]"
 
 
-def refusal(m: Maneuver, e: _core.FfplanError, *, option: str = "[maneuver] max_segments") -> Fail:
+def refusal(m: Maneuver, e: _core.FfplanError, *, option: str = "[maneuver] max_segments",
+            range_key: str = RANGE_KEY) -> Fail:
     """A refusal of ``plan_maneuver`` as one line that names the bound that blocks, with its exit code.
 
     Parameters
@@ -71,6 +76,8 @@ def refusal(m: Maneuver, e: _core.FfplanError, *, option: str = "[maneuver] max_
         The core's refusal.
     option : str
         How the user set the segment budget (the file's key or the command-line option), for the message.
+    range_key : str
+        How the joint ranges are named ("{j}" is the joint number).
 
     Returns
     -------
@@ -83,16 +90,16 @@ def refusal(m: Maneuver, e: _core.FfplanError, *, option: str = "[maneuver] max_
     n = m.max_segments
     if code == "SegmentBudget":
         if lb is not None and lb > n:
-            why = (f"the segment budget blocks: the joint ranges ({_range_text(m, 0)}, {_range_text(m, 1)}) limit "
+            why = (f"the segment budget blocks: the joint ranges ({_range_text(m, 0, range_key)}, {_range_text(m, 1, range_key)}) limit "
                    f"each segment's attitude change, so at least {lb} segments are needed, and {option} = {n}")
         elif n < MAX_SEGMENTS:
             why = (f"the segment budget blocks: no chain of up to {n} segments found ({option} = {n}; lower bound "
                    f"{lb if lb is not None else '?'}); allow more, up to {MAX_SEGMENTS}")
         else:
             why = (f"no chain of up to {MAX_SEGMENTS} segments found (lower bound {lb if lb is not None else '?'}): "
-                   f"the joint ranges block ({_range_text(m, 0)}, {_range_text(m, 1)}); widen them")
+                   f"the joint ranges block ({_range_text(m, 0, range_key)}, {_range_text(m, 1, range_key)}); widen them")
     elif code == "JointRangeViolated":
-        why = (f"the q1 range blocks: every chain found leaves {_range_text(m, 0)} on the dense check of q1 = "
+        why = (f"the q1 range blocks: every chain found leaves {_range_text(m, 0, range_key)} on the dense check of q1 = "
                f"theta1 - theta0 (lower bound {lb if lb is not None else '?'} segments)")
     elif code == "DifferentBranches":
         q_in, q_fin = np.degrees(_core.relative_angles(m.theta_in)), np.degrees(_core.relative_angles(m.theta_fin))
@@ -102,7 +109,7 @@ def refusal(m: Maneuver, e: _core.FfplanError, *, option: str = "[maneuver] max_
     elif code == "GoalOutsideJointRange":
         j = int(getattr(e, "index", -1) or 0)
         q_in, q_fin = np.degrees(_core.relative_angles(m.theta_in)), np.degrees(_core.relative_angles(m.theta_fin))
-        r = _range_text(m, j)
+        r = _range_text(m, j, range_key)
         lo, hi = (math.degrees(x) for x in m.q_range[j]) if m.q_range and m.q_range[j] else (-math.inf, math.inf)
         which = "start" if not lo <= q_in[j] <= hi else "goal"
         q = q_in[j] if which == "start" else q_fin[j]
