@@ -250,7 +250,7 @@ def run(args) -> int:
     fmt.report(doc, files, args.json, lambda: print_map(doc, files, out.path))
     out.report_replaced()
     if all(r["segments"] is None for r in rows):
-        raise Fail(f"{m.source}: no final attitude of the map can be planned within {m.max_segments} segments "
+        raise Fail(f"{m.source}: no final attitude of the map can be planned within {m.max_segments} segment{'s' if m.max_segments != 1 else ''} "
                    f"({', '.join(doc['distribution']['refused'])}); the map is written", EXIT_UNPLANNABLE,
                    category="Infeasible")
     return EXIT_OK
