@@ -376,9 +376,9 @@ def parse_config(data: dict, source: str = "<config>") -> Maneuver:
                 raise ConfigError(f"{pre}missing [limits] {key} (torque and rate bounds are both required with "
                                   "[limits]" + ("" if n_seg == 1 else "; a maneuver may give the joint ranges alone")
                                   + ")")
-        q_range = _q_range(vals, pre)
         if not only_ranges:
-            limits = _make_limits(vals, pre)
+            limits = _make_limits(vals, pre)  # the core's checks first (its messages), then the ranges alone
+        q_range = _q_range(vals, pre)
     if ("timing", "duration") in vals and T is not None:
         raise ConfigError(f"{pre}[timing] T_s = {T:g} and duration = \"minimum\" disagree: give one of them")
     if limits is None:
@@ -425,7 +425,7 @@ def _q_range(vals: dict, pre: str) -> tuple | None:
     for j, key in enumerate(("q1_range_deg", "q2_range_deg")):
         r = vals.get(("limits", key))
         if r is not None and not r[0] < r[1]:
-            raise ConfigError(f"{pre}[limits] {key} = {_fmt_list(r)}: the low end must be below the high end")
+            raise ConfigError(f"{pre}[limits] {key} = {_fmt_list(r)}: a range needs lo < hi (the low end below the high end)")
         out.append(None if r is None else (math.radians(r[0]), math.radians(r[1])))
     return None if out == [None, None] else tuple(out)
 

@@ -1006,3 +1006,66 @@ def test_limits_off_the_cm_give_the_shortest_quintic(tmp_path):
     assert lim["T_s"] == pytest.approx(T, rel=1e-6)
     (a,) = lim["active"]
     assert a["source"] == "sampled" and a["usage"] == pytest.approx(1.0, abs=1e-6)
+
+
+# ---- issue 11 items 5, 6: maneuvers of several segments (more in test_cli_maneuver.py) ----------------------------
+
+def test_help_lists_maneuver_map_and_the_maneuver_options(capsys, monkeypatch, tmp_path):
+    code, out, _ = run_main(["--help"], capsys, monkeypatch, tmp_path)
+    assert code == 0 and "maneuver-map" in out
+    code, out, _ = run_main(["plan", "--help"], capsys, monkeypatch, tmp_path)
+    assert code == 0 and "--max-segments" in out and "--no-wrap" in out and "maneuver_example" in out
+    code, out, _ = run_main(["maneuver-map", "--help"], capsys, monkeypatch, tmp_path)
+    for opt in ("--start-deg", "--goal-q-deg", "--q1-range-deg", "--q2-range-deg", "--step-deg", "--max-segments",
+                "--json", "--no-figures"):
+        assert opt in out, opt
+
+
+def test_maneuver_example_file_parses_to_a_maneuver_request():
+    import tomllib
+
+    from ffplan.config import example_config_text, parse_config
+
+    m = parse_config(tomllib.loads(example_config_text("maneuver_example")), "maneuver_example.toml")
+    assert m.is_maneuver and m.max_segments == 8 and m.wrap and m.T is None and m.limits is None
+    assert np.allclose(m.q_range, np.radians([[-170, 170], [-170, 170]]), atol=1e-15)
+    # the paper's file stays a single plan: max_segments defaults to 1
+    assert not parse_config(tomllib.loads(example_config_text()), "paper_example.toml").is_maneuver
+
+
+def test_figures_mark_segments_only_for_maneuvers(params, paper_plan):
+    import ffplan
+    from ffplan import figures
+
+    assert figures.segment_marks(paper_plan) is None
+    traj = paper_plan.sample(np.linspace(0, paper_plan.T, 51))
+    assert "joint_angles.png" not in figures.figure_makers(params, paper_plan, traj)
+    man = ffplan.plan_maneuver(params, np.radians([10, 40, 45]), np.radians([60, 90, 95]),
+                               q_range=np.radians([[-170, 170], [-170, 170]]))
+    t, w = figures.segment_marks(man)
+    assert t[0] == 0 and t[-1] == pytest.approx(man.T) and len(t) == len(w) == len(man.segments) + 1
+    makers = figures.figure_makers(params, man, man.sample(np.linspace(0, man.T, 201)))
+    assert "joint_angles.png" in makers
+    fig = makers["fig3_angles.png"]()
+    # one dashed vertical line per inner junction on the time plot
+    inner = [ln for ln in fig.axes[0].lines if len(set(ln.get_xdata())) == 1 and ln.get_xdata()[0] > 0
+             and ln.get_xdata()[0] < man.T]
+    assert len(inner) == len(man.segments) - 1
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+def test_maneuver_map_progress_bar_on_a_terminal(capsys, monkeypatch, tmp_path):
+    import io
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = Tty()
+    monkeypatch.setattr("sys.stderr", tty)
+    code, out, _ = run_main(["maneuver-map", "--step-deg", "60", "--no-figures", "--out", "o"], capsys, monkeypatch,
+                            tmp_path)
+    assert code == 0 and "segments needed" in out
+    assert "maneuver-map" in tty.getvalue()  # the tqdm bar's description

@@ -210,7 +210,7 @@ def edit(old, new):
     ("b4", TOML + "[shape]\nb4 = 2.0\n", 2, ["[shape] b4 = 2", "does not apply"]),
     ("numeric", TOML + "[planner]\nmethod = \"numeric\"\n", 2, ["method = \"numeric\"", "does not apply"]),
     ("range reversed", edit("q1_range_deg = [-170.0, 170.0]", "q1_range_deg = [170.0, -170.0]"), 2,
-     ["q1_range_deg = [170, -170]", "low end"]),
+     ["q1_range_deg = [170, -170]", "lo < hi"]),
     ("T too short", TOML + "tau_max_Nm = [1.0, 1.0]\nq_dot_max_deg_s = [28.6, 28.6]\n[timing]\nT_s = 5.0\n", 3,
      ["T_s = 5", "shorter than the shortest maneuver within [limits]"]),
     ("min margin", TOML + "[planner]\nmin_margin = 0.9\n", 3, ["min_margin = 0.9"]),
