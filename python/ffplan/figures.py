@@ -383,8 +383,9 @@ def joint_angles_figure(traj, plan, q_range=None):
     matplotlib.figure.Figure
         The figure (the caller saves and closes it).
     """
-    fig, ax = _time_axes("Joint angles (relative): the joint ranges hold along the whole motion", "angle (deg)",
-                         plan.T)
+    has_range = q_range is not None and any(r is not None for r in q_range)
+    fig, ax = _time_axes("Joint angles q1, q2 (relative)" + (" and their ranges" if has_range else ""),
+                         "angle (deg)", plan.T)
     q = _deg(traj.q)
     rng = [None, None] if q_range is None else [None if r is None else tuple(float(x) for x in r) for r in q_range]
     shared = rng[0] is not None and rng[0] == rng[1]

@@ -179,7 +179,8 @@ def test_goal_beyond_one_segment_hint_and_maneuver(tmp_path):
     p = ffplan.SystemParams.paper_example()
     goal = np.radians([150.0, 180.0, 185.0])
     assert not single_quartic_reaches(p, np.radians([10, 40, 45]), goal)[0]
-    single = TOML.split("[maneuver]")[0].replace("[60.0, 90.0, 95.0]", "[150.0, 180.0, 185.0]") + "[timing]\nT_s = 10.0\n"
+    single = TOML.split("[maneuver]")[0].replace("[60.0, 90.0, 95.0]", "[150.0, 180.0, 185.0]")
+    single += "[timing]\nT_s = 10.0\n"
     (tmp_path / "s.toml").write_text(single)
     clean_failure(run(["plan", "--config", "s.toml", "--out", "o", "--no-figures"], tmp_path), 3,
                   "a maneuver of several segments may reach it", "--max-segments")

@@ -265,8 +265,17 @@ def print_limits(lim: dict) -> None:
 
 
 def print_joint_extremes(ext, rng, indent: str = "  ") -> None:
-    """The line "joint angles: q1 in [lo, hi] deg (range [a, b]), q2 ..." of the extremes reached (deg) and the
-    ranges (deg; None where a joint has none)."""
+    """Prints the line "joint angles: q1 in [lo, hi] deg (range [a, b]), q2 ...".
+
+    Parameters
+    ----------
+    ext : sequence of 2 pairs
+        The extremes of q1 and q2 reached, deg.
+    rng : sequence of 2 pairs or None
+        The ranges, deg (None, or None for a joint without one).
+    indent : str
+        The line's indent.
+    """
     print(f"{indent}joint angles: " + ", ".join(
         f"q{j + 1} in [{ext[j][0]:.2f}, {ext[j][1]:.2f}] deg" +
         ("" if rng is None or rng[j] is None else f" (range [{rng[j][0]:g}, {rng[j][1]:g}])") for j in range(2)))

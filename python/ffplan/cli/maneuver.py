@@ -49,7 +49,18 @@ def q_range_array(q_range) -> np.ndarray | None:
 
 
 def lower_bound_of(e: _core.FfplanError) -> int | None:
-    """The lower bound on the number of segments a refusal of ``plan_maneuver`` states (None if it states none)."""
+    """The lower bound on the number of segments that a refusal of ``plan_maneuver`` states.
+
+    Parameters
+    ----------
+    e : ffplan.FfplanError
+        The refusal (SegmentBudget and JointRangeViolated messages end with "(lower bound: N segments; ...)").
+
+    Returns
+    -------
+    int or None
+        N, or None when the message states none.
+    """
     hit = _LOWER_BOUND.search(str(e))
     return None if hit is None else int(hit.group(1))
 
@@ -86,20 +97,22 @@ def refusal(m: Maneuver, e: _core.FfplanError, *, option: str = "[maneuver] max_
     """
     code = str(e.code)
     src = f"{m.source}: "
+    ranges = f"{_range_text(m, 0, range_key)}, {_range_text(m, 1, range_key)}"
     lb = lower_bound_of(e)
     n = m.max_segments
     if code == "SegmentBudget":
         if lb is not None and lb > n:
-            why = (f"the segment budget blocks: the joint ranges ({_range_text(m, 0, range_key)}, {_range_text(m, 1, range_key)}) limit "
+            why = (f"the segment budget blocks: the joint ranges ({ranges}) limit "
                    f"each segment's attitude change, so at least {lb} segments are needed, and {option} = {n}")
         elif n < MAX_SEGMENTS:
             why = (f"the segment budget blocks: no chain of up to {n} segments found ({option} = {n}; lower bound "
                    f"{lb if lb is not None else '?'}); allow more, up to {MAX_SEGMENTS}")
         else:
             why = (f"no chain of up to {MAX_SEGMENTS} segments found (lower bound {lb if lb is not None else '?'}): "
-                   f"the joint ranges block ({_range_text(m, 0, range_key)}, {_range_text(m, 1, range_key)}); widen them")
+                   f"the joint ranges block ({ranges}); widen them")
     elif code == "JointRangeViolated":
-        why = (f"the q1 range blocks: every chain found leaves {_range_text(m, 0, range_key)} on the dense check of q1 = "
+        why = (f"the q1 range blocks: every chain found leaves {_range_text(m, 0, range_key)} on the dense check "
+               "of q1 = "
                f"theta1 - theta0 (lower bound {lb if lb is not None else '?'} segments)")
     elif code == "DifferentBranches":
         q_in, q_fin = np.degrees(_core.relative_angles(m.theta_in)), np.degrees(_core.relative_angles(m.theta_fin))
@@ -170,7 +183,26 @@ def plan_segments(m: Maneuver, *, option: str = "[maneuver] max_segments"):
 
 
 def slowdown(m: Maneuver, man) -> float:
-    """max over segments of (shortest quintic T within [limits]) / (its T): above 1, the maneuver breaks a bound."""
+    """How much slower the maneuver must fly to keep within the [limits] bounds.
+
+    Parameters
+    ----------
+    m : ffplan.config.Maneuver
+        The maneuver file (its ``limits``, an ffplan.Limits).
+    man : ffplan.Maneuver
+        The planned maneuver.
+
+    Returns
+    -------
+    float
+        max over the segments of (the shortest quintic T of its path within the limits, ``ffplan.minimum_duration``)
+        / (its T): above 1 a bound is broken, below 1 the maneuver could be faster.
+
+    Raises
+    ------
+    Fail
+        The core's limits check failed.
+    """
     try:
         return max(_core.minimum_duration(s, m.limits).T / s.T for s in man.segments)
     except _core.FfplanError as e:
@@ -193,7 +225,19 @@ def _flown(m: Maneuver, man):
 
 
 def segment_docs(man) -> list[dict]:
-    """Per segment: start time, duration, margin, b4 and the waypoint it ends at (deg)."""
+    """The segments of a maneuver as report entries.
+
+    Parameters
+    ----------
+    man : ffplan.Maneuver
+        The maneuver.
+
+    Returns
+    -------
+    list of dict
+        Per segment: index (from 1), t_start_s, T_s, margin, b4, theta_start_deg, theta_end_deg (the waypoint it
+        ends at) and q_end_deg.
+    """
     t0 = np.asarray(man.segment_times)
     wp = np.degrees(np.asarray(man.waypoints))
     docs = []
@@ -206,7 +250,31 @@ def segment_docs(man) -> list[dict]:
 
 
 def maneuver_doc(m: Maneuver, man, flown, pk, chk, rtol, atol, limits_in_core: bool) -> dict:
-    """The JSON summary of a maneuver (the fields of a plan's summary where they apply, and the segments)."""
+    """The JSON summary of a maneuver: the fields of a plan's summary where they apply, and the segments.
+
+    Parameters
+    ----------
+    m : ffplan.config.Maneuver
+        The maneuver file.
+    man : ffplan.Maneuver
+        The planned maneuver.
+    flown : plan-like
+        What is flown (``man``, or its re-timing).
+    pk : object
+        Peaks (tau, q_dot, theta0_dot) of the flown motion.
+    chk : ffplan.AttitudeCheck
+        The CVODE check.
+    rtol, atol : float
+        Its tolerances.
+    limits_in_core : bool
+        Whether the core applied the [limits] bounds (``plan_maneuver(limits=...)``).
+
+    Returns
+    -------
+    dict
+        input, maneuver (segments, lower_bound_segments, turns, theta_end_deg, margin, segment_list), peaks,
+        verify.
+    """
     turns = int(man.turns)
     return {
         "ffplan_version": _core.__version__,
@@ -245,8 +313,25 @@ def maneuver_doc(m: Maneuver, man, flown, pk, chk, rtol, atol, limits_in_core: b
 
 
 def limits_doc(m: Maneuver, man, flown, dense) -> dict | None:
-    """The [limits] part of a maneuver's summary: joint extremes against the ranges and, with bounds, the peak usage
-    of each (sampled), the shortest total T within them and the bound that sets it."""
+    """The [limits] part of a maneuver's summary.
+
+    Parameters
+    ----------
+    m : ffplan.config.Maneuver
+        The maneuver file (ranges, limits).
+    man : ffplan.Maneuver
+        The planned maneuver.
+    flown : plan-like
+        What is flown.
+    dense : ffplan.Trajectory
+        Dense samples of ``flown`` (1 kHz, at least 4001).
+
+    Returns
+    -------
+    dict or None
+        None without ranges and bounds; else the joint extremes (deg) and ranges and, with torque and rate bounds,
+        the peak usage of each (sampled), the shortest total T within them and the bound that sets it.
+    """
     from .plan import USAGE_RATE_HZ, _KINDS, _usage  # noqa: PLC0415 (plan imports this module)
 
     if m.q_range is None and m.limits is None:
@@ -275,7 +360,19 @@ def limits_doc(m: Maneuver, man, flown, dense) -> dict | None:
 
 
 def print_maneuver(s: dict, title: str, files, out) -> None:
-    """The text summary of a maneuver (degrees)."""
+    """Prints the text summary of a maneuver (degrees).
+
+    Parameters
+    ----------
+    s : dict
+        The summary (``maneuver_doc`` with ``limits``).
+    title : str
+        The first line's title.
+    files : list of pathlib.Path
+        The files written.
+    out : pathlib.Path
+        The output folder.
+    """
     i, mv, k, v = s["input"], s["maneuver"], s["peaks"], s["verify"]
     print(f"ffplan {s['ffplan_version']} - {title}")
     mod = " (attitude modulo 360 deg)" if i["wrap"] else " (attitude exactly)"
@@ -343,7 +440,7 @@ def run_segments(m: Maneuver, out: OutputDir, args, *, title: str, option: str =
     Fail
         A refusal (exit 3 / 2), a failed check or an output that cannot be written (exit 1).
     """
-    from .plan import _Peaks, _dense_samples, _rate_times_of, _trajectory_json, plan_check, write_outputs  # noqa
+    from .plan import _Peaks, _dense_samples, _rate_times_of, plan_check, write_outputs  # noqa: PLC0415 (a cycle)
 
     if m.T is not None and args.rate is not None:
         _rate_times_of(m.T, args)  # --rate checked against T before planning

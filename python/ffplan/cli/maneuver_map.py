@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 from pathlib import Path
@@ -25,6 +26,7 @@ CSV_HEADER = "theta0_fin_deg,segments,lower_bound_segments,turns,T_s,margin,one_
 
 
 def register(sub) -> None:
+    """Adds the ``maneuver-map`` command to the subcommand parsers ``sub``."""
     mp = sub.add_parser("maneuver-map", help="segments needed for every final attitude (maneuvers, CM mount)",
                         description=fmt.wrap("For a start pose and a goal arm pose (q1 = theta1 - theta0, q2 = theta2 "
                         "- theta1), plan with ffplan.plan_maneuver a maneuver of the fewest rest-to-rest segments to "
@@ -81,8 +83,8 @@ def map_setup(args) -> tuple[Maneuver, np.ndarray, dict]:
     """
     base = None if args.config is None else load_config(args.config)
     if base is not None and base.params.r[0] != 0:
-        raise Fail(f"{base.source}: [params] r[0] = {base.params.r[0]:g}: maneuvers of several segments are planned for "
-                   "the CM mount only (r[0] = 0)", EXIT_USAGE)
+        raise Fail(f"{base.source}: [params] r[0] = {base.params.r[0]:g}: maneuvers of several segments are planned "
+                   "for the CM mount only (r[0] = 0)", EXIT_USAGE)
     params = _core.SystemParams.paper_example() if base is None else base.params
     start = np.radians(args.start_deg) if args.start_deg is not None else \
         (np.radians(DEFAULT_START_DEG) if base is None else np.asarray(base.theta_in))
@@ -120,7 +122,23 @@ def _goal(theta0: float, q) -> np.ndarray:
 
 
 def goal_grid(step_deg: float) -> np.ndarray:
-    """The final attitudes of the map, deg: -180, -180 + step, ... below 180 (the full turn once)."""
+    """The final attitudes of the map: the full turn once.
+
+    Parameters
+    ----------
+    step_deg : float
+        The step, deg (> 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        -180, -180 + step, ... below 180, deg.
+
+    Raises
+    ------
+    Fail
+        More than MAX_GOALS goals (exit 2).
+    """
     n = 360.0 / step_deg
     if not n <= MAX_GOALS:
         raise Fail(f"--step-deg {step_deg:g} gives {n:.4g} goals over the full turn: at most {MAX_GOALS} (a step of "
@@ -130,8 +148,22 @@ def goal_grid(step_deg: float) -> np.ndarray:
 
 
 def one_segment(params, theta_in, goal, wrap: bool) -> bool:
-    """Whether one quartic segment (the paper's planner, any b4, no joint ranges) reaches the goal: the exact b4
-    interval of the goal (or, with wrap, of the goal plus one turn either way) is not empty."""
+    """Whether one quartic segment (the paper's planner, any b4, no joint ranges) reaches the goal.
+
+    Parameters
+    ----------
+    params : ffplan.SystemParams
+        The system (CM mount).
+    theta_in, goal : numpy.ndarray
+        Start and goal absolute angles, rad (3,).
+    wrap : bool
+        Whether the goal's attitude counts modulo 2 pi (one turn either way is tried too).
+
+    Returns
+    -------
+    bool
+        True when the exact b4 interval of the goal (``ffplan.b4_interval``, unbounded) is not empty.
+    """
     for k in ((-1, 0, 1) if wrap else (0,)):
         try:
             if _core.b4_interval(params, theta_in, goal + 2 * math.pi * k, None) is not None:
@@ -142,8 +174,22 @@ def one_segment(params, theta_in, goal, wrap: bool) -> bool:
 
 
 def sweep(m: Maneuver, q_goal, theta0_deg) -> list[dict]:
-    """Plans a maneuver to each final attitude; a row per goal: segments (None if refused), lower bound, turns, T,
-    margin, whether one quartic segment would do and the refusal's code.
+    """Plans a maneuver to each final attitude, with a progress bar on a terminal.
+
+    Parameters
+    ----------
+    m : ffplan.config.Maneuver
+        The template: system, start, ranges, max_segments, wrap.
+    q_goal : numpy.ndarray
+        The goal arm pose (q1, q2), rad.
+    theta0_deg : numpy.ndarray
+        The final attitudes, deg.
+
+    Returns
+    -------
+    list of dict
+        A row per goal: theta0_fin_deg, segments (None if refused), lower_bound_segments, turns, T_s, margin,
+        one_segment_quartic, refused (the error code or None), plan_ms.
 
     Raises
     ------
@@ -155,8 +201,8 @@ def sweep(m: Maneuver, q_goal, theta0_deg) -> list[dict]:
     with progress(len(theta0_deg), "maneuver-map") as bar:
         for x in theta0_deg:
             goal = _goal(math.radians(x), q_goal)
-            row = {"theta0_fin_deg": float(x), "segments": None, "lower_bound_segments": None, "turns": None, "T_s": None,
-                   "margin": None, "one_segment_quartic": one_segment(m.params, m.theta_in, goal, m.wrap),
+            row = {"theta0_fin_deg": float(x), "segments": None, "lower_bound_segments": None, "turns": None,
+                   "T_s": None, "margin": None, "one_segment_quartic": one_segment(m.params, m.theta_in, goal, m.wrap),
                    "refused": None}
             t0 = time.perf_counter()
             try:
@@ -177,13 +223,23 @@ def sweep(m: Maneuver, q_goal, theta0_deg) -> list[dict]:
 
 
 def _with_goal(m: Maneuver, goal) -> Maneuver:
-    import dataclasses
-
     return dataclasses.replace(m, theta_fin=np.asarray(goal, dtype=float), source=m.source)
 
 
 def distribution(rows: list[dict]) -> dict:
-    """Counts of the map: goals per number of segments, refusals per code, and the range of the lower bound."""
+    """The counts of a map.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows of ``sweep``.
+
+    Returns
+    -------
+    dict
+        goals, segments (count per number of segments), refused (count per error code), one_segment_quartic,
+        lower_bound_range, plan_ms_median, plan_ms_max.
+    """
     counts: dict[str, int] = {}
     refused: dict[str, int] = {}
     for r in rows:
@@ -201,7 +257,18 @@ def distribution(rows: list[dict]) -> dict:
 
 
 def csv_text(rows: list[dict]) -> str:
-    """The map as CSV (one row per final attitude; empty fields where a goal was refused)."""
+    """The map as CSV text.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows of ``sweep``.
+
+    Returns
+    -------
+    str
+        A header (CSV_HEADER) and one row per final attitude (CRLF; empty fields where a goal was refused).
+    """
     def f(x):
         return "" if x is None else (str(int(x)) if isinstance(x, bool) else (f"{x:.10g}" if isinstance(x, float)
                                                                               else str(x)))
@@ -211,7 +278,17 @@ def csv_text(rows: list[dict]) -> str:
 
 
 def print_map(doc: dict, files, out) -> None:
-    """The text summary of ``ffplan maneuver-map``."""
+    """Prints the text summary of ``ffplan maneuver-map``.
+
+    Parameters
+    ----------
+    doc : dict
+        The report (input, distribution, table).
+    files : list of pathlib.Path
+        The files written.
+    out : pathlib.Path
+        The output folder.
+    """
     i, d = doc["input"], doc["distribution"]
     rng = i["q_range_deg"]
     print(f"ffplan {doc['ffplan_version']} - maneuver map: segments needed for every final attitude ({doc['source']})")
@@ -233,7 +310,23 @@ def print_map(doc: dict, files, out) -> None:
 
 
 def run(args) -> int:
-    """``ffplan maneuver-map``: sweep, write maneuver_map.csv and maneuver_map.png, print the summary (or JSON)."""
+    """``ffplan maneuver-map``: sweep, write maneuver_map.csv and maneuver_map.png, print the summary (or JSON).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's options.
+
+    Returns
+    -------
+    int
+        EXIT_OK.
+
+    Raises
+    ------
+    Fail
+        Bad input (exit 2), a refusal that holds for every goal or a map with no goal planned (exit 3).
+    """
     out = prepare_outputs(args)
     theta0_deg = goal_grid(args.step_deg)
     m, q_goal, inputs = map_setup(args)
@@ -250,7 +343,8 @@ def run(args) -> int:
     fmt.report(doc, files, args.json, lambda: print_map(doc, files, out.path))
     out.report_replaced()
     if all(r["segments"] is None for r in rows):
-        raise Fail(f"{m.source}: no final attitude of the map can be planned within {m.max_segments} segment{'s' if m.max_segments != 1 else ''} "
+        plural = "s" if m.max_segments != 1 else ""
+        raise Fail(f"{m.source}: no final attitude of the map can be planned within {m.max_segments} segment{plural} "
                    f"({', '.join(doc['distribution']['refused'])}); the map is written", EXIT_UNPLANNABLE,
                    category="Infeasible")
     return EXIT_OK
