@@ -626,8 +626,12 @@ def maneuver_map_figure(rows, *, max_segments, start_deg, goal_q_deg, q_range_de
     ok = ~refused
     ax.bar(x[ok], n[ok], width=step, color=_C_L1, alpha=0.85, lw=0, zorder=2)
     ax.step(x, lb, where="mid", color="k", lw=1.3, zorder=3)
-    if refused.any():
-        ax.plot(x[refused], np.full(refused.sum(), top - 0.35), "x", color=_C_REFUSED, ms=4, mew=1.0, zorder=4)
+    codes = sorted({r["refused"] for r in rows if r["refused"] is not None})
+    markers = dict(zip(codes, ["x", "^", "s", "v", "D", "P"] * 4))
+    for k, c in enumerate(codes):  # refused goals above the budget, one marker and row per reason
+        sel = np.array([r["refused"] == c for r in rows])
+        ax.plot(x[sel], np.full(sel.sum(), top - 0.2 - 0.3 * (k % 3)), markers[c], color=_C_REFUSED, ms=4, mew=1.0, mfc="none",
+                zorder=4)
     ax.set_xlim(x[0] - step / 2, x[-1] + step / 2)
     ax.set_ylim(0, top)
     ax.set_yticks(range(0, max_segments + 1))
@@ -641,7 +645,8 @@ def maneuver_map_figure(rows, *, max_segments, start_deg, goal_q_deg, q_range_de
     handles = [Patch(facecolor=_C_L1, alpha=0.85, label="segments of the maneuver found"),
                Line2D([], [], color="k", lw=1.3, label="lower bound (joint ranges, Eq. 25a)"),
                Line2D([], [], color="0.4", lw=0.8, ls=":", label=f"max_segments = {max_segments}"),
-               Line2D([], [], color=_C_REFUSED, marker="x", ls="none", label=f"refused ({int(refused.sum())})"),
+               *[Line2D([], [], color=_C_REFUSED, marker=markers[c], mfc="none", ls="none",
+                        label=f"refused: {c} ({sum(r['refused'] == c for r in rows)})") for c in codes],
                Patch(facecolor=_C_ONE, label="one quartic segment reaches it (no ranges)"),
                Line2D([], [], color=_C_START, lw=1.2, ls="--", label="start attitude")]
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=8.5,
