@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "ffplan/general_planner.hpp"
+#include "ffplan/limits.hpp"
 #include "ffplan/model.hpp"
 #include "ffplan/planner.hpp"
 #include "ffplan/margin.hpp"
@@ -44,6 +45,10 @@ struct PlanRequest {
   B4Bounds<Scalar> bounds{};         ///< bounds on b4 for ShapeMode::MaxMargin (default: none)
   MethodChoice method = MethodChoice::Auto;  ///< which planner may run (analytic, numeric, or analytic then numeric)
   Scalar min_margin = Scalar(0);     ///< refuse (MarginTooSmall) a plan whose margin is below this, in [0, 1)
+  /// Joint ranges q_lo, q_hi (rad) the path must keep (the torque, rate and acceleration bounds are not used by
+  /// plan(): they concern the timing, see minimum_duration). ShapeMode::MaxMargin on the CM mount chooses the shape
+  /// of largest margin that keeps them; every other plan is checked (JointRangeViolated). Default: no ranges.
+  Limits<Scalar> limits{};
 
   /// A request for the paper's quartic with a given b4.
   static PlanRequest with_b4(const Vector3<Scalar>& a, const Vector3<Scalar>& b, Scalar T, Scalar b4) {
@@ -96,6 +101,13 @@ struct PlanReport {
   bool has_h_range = false;  ///< h_range of a refused CM path with a given shape (HOutOfRange)
   Range<Scalar> h_range{};   ///< exact min / max of h on that path (valid when has_h_range)
   GeneralDiagnostics<Scalar> general{};  ///< what the general planners found (v range, folds, residual)
+  /// JointRangeViolated: where the path (for the shape by maximum margin: the shape that comes closest) leaves a
+  /// joint range; joint = -1 otherwise.
+  RangeViolation<Scalar> range_violation{};
+  /// With joint ranges, the shape by maximum margin and a CM plan: the margin without the ranges (valid when
+  /// has_margin_free); margin - margin_free is what the ranges cost.
+  bool has_margin_free = false;
+  Scalar margin_free = 0;  ///< see has_margin_free
 };
 
 /// State of an AnyPlan at time t.
@@ -122,6 +134,8 @@ Status check_request(const PlanRequest<Scalar>& rq) {
         return Status::error(ErrorCode::ShapeNotFinite, "b4 (free shape coefficient) must be finite", i);
   if (!isfinite(rq.min_margin) || rq.min_margin < Scalar(0) || !(rq.min_margin < Scalar(1)))
     return Status::error(ErrorCode::OptionInvalid, "min_margin must be in [0, 1)");
+  const Status sr = check_ranges(rq.limits);
+  if (!sr) return sr;
   if (rq.method == MethodChoice::Numeric && (rq.shape_mode == ShapeMode::Given || rq.degree != 4))
     return Status::error(ErrorCode::MethodInvalid,
                          "b4, degree and shape describe u(w) of the analytic planner; the numeric method plans the "
@@ -167,6 +181,14 @@ Result<AnyPlan<Scalar>> plan_cm(const Model<Scalar>& model, const PlanRequest<Sc
         rep.has_h_range = true;
         rep.h_range = d.value.h_range;
       }
+    }
+  } else if (rq.limits.has_range(0) || rq.limits.has_range(1)) {
+    r = plan_max_margin(model.params, rq.theta_in, rq.theta_fin, rq.T, rq.degree, rq.bounds, &rq.limits,
+                        &rep.range_violation);
+    if (r) {
+      const auto f = plan_max_margin(model.params, rq.theta_in, rq.theta_fin, rq.T, rq.degree, rq.bounds);
+      rep.has_margin_free = static_cast<bool>(f);
+      if (f) rep.margin_free = f.value.margin();
     }
   } else {
     r = plan_max_margin(model.params, rq.theta_in, rq.theta_fin, rq.T, rq.degree, rq.bounds);
@@ -216,7 +238,10 @@ Result<AnyPlan<Scalar>> plan_offset(const Model<Scalar>& model, const PlanReques
 /// Plans a request on a validated model: the CM planner for r0 = 0 (exact; never falls back), the
 /// general-mount planner for r0 > 0 with the numeric planner as fallback (MethodChoice::Auto) when the
 /// analytic one refuses a valid goal, or the numeric planner on request. Every plan ends at its goal
-/// (kGoalTolerance; GoalMissed otherwise). *report (optional) is filled on success and on refusal.
+/// (kGoalTolerance; GoalMissed otherwise). With joint ranges in rq.limits: the CM mount's shape by maximum margin
+/// is the best one that keeps them (plan_max_margin with limits); every plan is then checked (check_joint_ranges)
+/// and refused with JointRangeViolated (report->range_violation: joint, time, value, bound) when it leaves them.
+/// *report (optional) is filled on success and on refusal.
 template <class Scalar>
 Result<AnyPlan<Scalar>> plan(const Model<Scalar>& model, const PlanRequest<Scalar>& rq,
                              PlanReport<Scalar>* report = nullptr) {
@@ -236,6 +261,11 @@ Result<AnyPlan<Scalar>> plan(const Model<Scalar>& model, const PlanRequest<Scala
                                          "the offset mount and the numeric planner need Scalar = double");
   }
   if (!r) return r;
+  if (rq.limits.has_range(0) || rq.limits.has_range(1)) {  // every plan keeps the ranges (q2 of CM plans exactly)
+    const Status sj = r.value.is_cm ? check_joint_ranges(r.value.cm, rq.limits, &rep.range_violation)
+                                    : check_joint_ranges(r.value.general, rq.limits, &rep.range_violation);
+    if (!sj) return forward_error<AnyPlan<Scalar>>(sj);
+  }
   const auto end = evaluate(r.value, r.value.T);
   if (!end) return forward_error<AnyPlan<Scalar>>(end.status);
   rep.end_error = (end.value.theta - rq.theta_fin).cwiseAbs().maxCoeff();

@@ -55,7 +55,7 @@ Result<AffineHN<Scalar>> affine_h_n(const SystemParams<Scalar>& params, const Ve
 namespace detail {
 
 constexpr int kLpDim = 2 + kMaxShape;  // theta_0_fin, e_0..e_7, t
-constexpr int kLpRows = 160;
+constexpr int kLpRows = 280;  // 64 points x 4 rows (|h| band and the q2 band) + 20 box rows
 
 /// The semi-infinite LP  max obj^T z  s.t. for all s in [0, 1]:
 ///   |h(s; z)| <= 1                          (use_t false: the feasible set itself), or
@@ -82,6 +82,13 @@ struct SipProblem {
   bool use_t;
   bool plain = false;      ///< with use_t: the plain band |h| <= t (phi = 1) instead of the weighted one
   Scalar t_floor = Scalar(0.05);  ///< lower bound on t (see solve_sip)
+  /// An extra band band_lo <= h(s) <= band_hi on the whole path (a box on q2 = sign arccos(h) + 2 pi turns,
+  /// margin.hpp); +-inf: none. z0 must satisfy it strictly.
+  Scalar band_lo = -std::numeric_limits<Scalar>::infinity();
+  Scalar band_hi = std::numeric_limits<Scalar>::infinity();  ///< upper end of that band
+  bool has_band() const { return band_lo > -Scalar(kHLimit) || band_hi < Scalar(kHLimit); }
+  /// Rows per path point in the LP: +-h against the limit, then (with the band) h <= band_hi, -h <= -band_lo.
+  int rows_per_point() const { return has_band() ? 4 : 2; }
 
   PlanPoly<Scalar> h_of(const Eigen::Matrix<Scalar, kLpDim, 1>& z) const {
     PlanPoly<Scalar> h = h_at(H->base, x_free ? z(0) : x_fixed);
@@ -120,6 +127,17 @@ struct SipProblem {
     v_minus = rm.max;
     return v_plus > v_minus ? v_plus : v_minus;
   }
+  /// Worst violation of the band (h - band_hi, band_lo - h) over the path, and where; -inf without a band.
+  Scalar band_violation(const Eigen::Matrix<Scalar, kLpDim, 1>& z, Scalar& s_hi, Scalar& v_hi, Scalar& s_lo,
+                        Scalar& v_lo) const {
+    v_hi = v_lo = -std::numeric_limits<Scalar>::infinity();
+    s_hi = s_lo = Scalar(0);
+    if (!has_band()) return v_hi;
+    const Range<Scalar> r = range_on(h_of(z), Scalar(0), Scalar(1));
+    if (band_hi < Scalar(kHLimit)) { v_hi = r.max - band_hi; s_hi = r.arg_max; }
+    if (band_lo > -Scalar(kHLimit)) { v_lo = band_lo - r.min; s_lo = r.arg_min; }
+    return v_hi > v_lo ? v_hi : v_lo;
+  }
 };
 
 template <class Scalar>
@@ -154,6 +172,12 @@ SipResult<Scalar> solve_sip(const SipProblem<Scalar>& P, const Eigen::Matrix<Sca
       gm(kLpDim - 1) = -ph;
       lp.add_row(gp, lim0 - hv);  //  h(s) <= 1 - (1 - t) phi(s)
       lp.add_row(gm, lim0 + hv);  // -h(s) <= 1 - (1 - t) phi(s)
+      if (P.has_band()) {         // the q2 band (margin.hpp); rows with an infinite end are slack
+        Vec bp = g, bm = -g;
+        bp(kLpDim - 1) = bm(kLpDim - 1) = Scalar(0);
+        lp.add_row(bp, P.band_hi < Scalar(kHLimit) ? P.band_hi - hv : big);   //  h(s) <= band_hi
+        lp.add_row(bm, P.band_lo > -Scalar(kHLimit) ? hv - P.band_lo : big);  // -h(s) <= -band_lo
+      }
     }
     auto box = [&](int i, Scalar lo, Scalar hi) {
       const Vec e = Vec::Unit(i);
@@ -178,13 +202,15 @@ SipResult<Scalar> solve_sip(const SipProblem<Scalar>& P, const Eigen::Matrix<Sca
     const Vec z = z0 + y;
     out.relaxed = true;
     out.z = z;
-    Scalar sp, vp, sm, vm;
+    Scalar sp, vp, sm, vm, sbh, vbh, sbl, vbl;
     const Scalar viol = P.violation(z, sp, vp, sm, vm);
-    if (viol <= Scalar(1e-12)) {
+    const Scalar bviol = P.band_violation(z, sbh, vbh, sbl, vbl);
+    const int rpp = P.rows_per_point();
+    if (viol <= Scalar(1e-12) && !(bviol > Scalar(1e-12))) {
       out.ok = true;
       for (int i = 0; i < np && out.n_active < 4; ++i)
         for (int sg = 0; sg < 2; ++sg)
-          if (lam(2 * i + sg) > Scalar(0) && out.n_active < 4) {
+          if (lam(rpp * i + sg) > Scalar(0) && out.n_active < 4) {
             out.s_active[out.n_active] = pts[i];
             out.sign_active[out.n_active++] = sg == 0 ? 1 : -1;
           }
@@ -193,12 +219,17 @@ SipResult<Scalar> solve_sip(const SipProblem<Scalar>& P, const Eigen::Matrix<Sca
     // Keep the points whose rows are active, then add the worst points of the exact check.
     if (np >= 60) {
       int keep = 0;
-      for (int i = 0; i < np; ++i)
-        if (lam(2 * i) > Scalar(0) || lam(2 * i + 1) > Scalar(0)) pts[keep++] = pts[i];
+      for (int i = 0; i < np; ++i) {
+        bool active = false;
+        for (int k = 0; k < rpp; ++k) active = active || lam(rpp * i + k) > Scalar(0);
+        if (active) pts[keep++] = pts[i];
+      }
       np = keep;
     }
     if (vp > Scalar(1e-12) && np < 64) pts[np++] = sp;
     if (vm > Scalar(1e-12) && np < 64) pts[np++] = sm;
+    if (vbh > Scalar(1e-12) && np < 64) pts[np++] = sbh;
+    if (vbl > Scalar(1e-12) && np < 64) pts[np++] = sbl;
   }
   return out;
 }
