@@ -330,7 +330,11 @@ def plan(
     min_margin: float = 0.0,
     limits: Limits | None = None,
 ) -> Plan | GeneralPlan:
-    """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError."""
+    """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError.
+
+    With limits having q_range and b4=None (r0 = 0), the shape of largest margin whose path keeps q1, q2 in range
+    (JointRangeViolated with the joint, time and value when none does); other plans are checked against q_range.
+    """
 def verify_attitude(
     params: SystemParams | Plan | GeneralPlan | Maneuver,
     plan: Plan | GeneralPlan | Maneuver | None = None,

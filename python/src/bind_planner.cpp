@@ -34,6 +34,11 @@ std::string refusal_message(const ffplan::Status& st, const ffplan::PlanReport<d
     msg += "; on this path v ranges over [" + fmt(vr.min) + ", " + fmt(vr.max) + "] kg m^2 (min at w = " +
            fmt(vr.arg_min * deg, "%.4g") + " deg, max at w = " + fmt(vr.arg_max * deg, "%.4g") +
            " deg), but the annulus is (" + fmt(rep.general.v_min) + ", " + fmt(rep.general.v_max) + ") kg m^2";
+  } else if (st.code == ErrorCode::JointRangeViolated && rep.range_violation.joint >= 0) {
+    const auto& rv = rep.range_violation;  // b4=None: the shape that comes closest; otherwise the plan's shape
+    msg += std::string("; q") + (rv.joint == 0 ? "1" : "2") + " = " + fmt(rv.value, "%.6g") + " rad (" +
+           fmt(rv.value * deg, "%.4g") + " deg) at t = " + fmt(rv.t, "%.6g") + " s is " +
+           (rv.above ? "above its upper" : "below its lower") + " bound " + fmt(rv.bound, "%.6g") + " rad";
   }
   return msg;
 }
@@ -52,6 +57,7 @@ py::object plan_front_door(const Params& p, py::object theta_in_obj, py::object 
       throw py::type_error("limits must be an ffplan.Limits or None; got " +
                            std::string(py::str(py::type::of(limits_obj).attr("__name__"))));
     limits = &limits_obj.cast<const ffplan::Limits<double>&>();
+    rq.limits = *limits;  // its joint ranges: b4=None chooses the best shape within them, others are checked
   }
   if (T_obj.is_none() && !limits)
     throw py::value_error("T=None (the shortest duration) needs limits=ffplan.Limits(...); otherwise give T in seconds");
@@ -445,6 +451,9 @@ void bind_planner(py::module_& m) {
         "T=None with limits=ffplan.Limits(...): the shortest quintic timing of the same path within the limits\n"
         "(closed form from the scaling laws; ffplan.minimum_duration reports the active bound); with T given,\n"
         "limits are checked (PlanningError when T is too short or the path leaves a joint range).\n"
+        "limits with q_range and b4=None (r0 = 0): the shape of largest margin whose path keeps q1, q2 in range (q2\n"
+        "exactly, as a band on h; q1 by sampling and a search, docs/limits.md); PlanningError JointRangeViolated\n"
+        "with the joint, time and value of the closest shape when none does. Other plans are checked against q_range.\n"
         "min_margin: refuse (PlanningError MarginTooSmall) a plan whose margin min(1 - |h|) is below it; plans with a\n"
         "margin below 1e-3 carry plan.low_margin = True (rates and torques grow like 1/sqrt(margin)).\n"
         "Every plan ends at theta_fin within 1e-9 rad (checked by the core; GoalMissed otherwise).\n"
