@@ -312,3 +312,35 @@ TEST_CASE("joint ranges: bad ranges refused, given shapes checked", "[margin_ran
   CHECK(rep.range_violation.joint == 0);
   CHECK(rep.range_violation.value > 110 * kDeg);
 }
+
+TEST_CASE("q2 range, degree 5 (the LP with the q2 band): in range, no worse than the quartic", "[margin_ranges]") {
+  const Vec3 in = Vec3(0, -79.0, -45.7) * kDeg, fin = Vec3(-184.5, -34.5, 37.4) * kDeg;
+  for (double q2_hi : {88.0, 86.0}) {
+    CAPTURE(q2_hi);
+    LimitsD L;
+    L.q_hi(1) = q2_hi * kDeg;
+    ffplan::PlanReport<double> r4, r5;
+    const auto p4 = front_door(in, fin, 4, L, &r4);
+    const auto p5 = front_door(in, fin, 5, L, &r5);
+    REQUIRE(p4.ok());
+    REQUIRE(p5.ok());
+    CHECK(in_range(sample_plan(p5.value.cm), L));
+    CHECK(r5.margin >= r4.margin - 1e-12);
+  }
+}
+
+TEST_CASE("q1 range in float: the quartic choice agrees with double", "[margin_ranges]") {
+  using Vf = ffplan::Vector3<float>;
+  const Vf in = (kInQ1).cast<float>(), fin = (kFinQ1).cast<float>();
+  ffplan::Limits<float> Lf;
+  Lf.q_hi(0) = float(110 * kDeg);
+  const auto f = ffplan::max_margin_b4(ffplan::SystemParams<float>::paper_example(), in, fin, Lf);
+  REQUIRE(f.ok());
+  const auto d = ffplan::max_margin_b4(Params::paper_example(), kInQ1, kFinQ1, q1_at_most(110));
+  REQUIRE(d.ok());
+  CHECK(std::fabs(f.value.margin - d.value.margin) < 1e-3);
+  CHECK(f.value.range_joint == 0);
+  // The float choice, planned in double, keeps the range (the float inset is 3.5e-5 rad).
+  const double b = f.value.b4;
+  CHECK(in_range(sample_shape(Params::paper_example(), kInQ1, kFinQ1, &b, 1), q1_at_most(110), 1e-5));
+}
