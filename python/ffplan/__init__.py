@@ -79,6 +79,7 @@ from ._core import (
     spacecraft_rate,
     transform_forward,
     transform_inverse,
+    Verifier,
     verify_attitude,
 )
 from .analysis import SensitivityRecord, sensitivity
@@ -135,6 +136,7 @@ __all__ = [
     "spacecraft_rate",
     "transform_forward",
     "transform_inverse",
+    "Verifier",
     "verify_attitude",
     "__version__",
 ]

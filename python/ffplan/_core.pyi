@@ -341,6 +341,28 @@ def verify_attitude(
 ) -> AttitudeCheck:
     """CVODE on zero momentum (Eq. 3) along the plan: verify_attitude(plan) or verify_attitude(params, plan)."""
 
+class Verifier:
+    """A reusable attitude check (verify_attitude) whose CVODE memory is kept between calls."""
+    def __init__(
+        self,
+        params: SystemParams,
+        rtol: float = 1e-10,
+        atol: float = 1e-12,
+        n_check: int = 1001,
+        max_steps: int = 200000,
+    ) -> None: ...
+    @property
+    def params(self) -> SystemParams: ...
+    @property
+    def rtol(self) -> float: ...
+    @property
+    def atol(self) -> float: ...
+    @property
+    def n_check(self) -> int: ...
+    @property
+    def max_steps(self) -> int: ...
+    def verify(self, plan: Plan | GeneralPlan | RetimedPlan | Maneuver) -> AttitudeCheck: ...
+
 class ActiveConstraint:
     """The constraint active at an interval end: 'h=+1', 'h=-1' (Eq. 27 at w), 'b4_min', 'b4_max' or 'none'."""
     @property

@@ -1,4 +1,7 @@
 // ffplan._core: bindings of verify.hpp (the CVODE attitude check).
+#include <memory>
+#include <mutex>
+
 #include "convert.hpp"
 
 namespace ffplan_py {
@@ -33,26 +36,35 @@ void bind_verify(py::module_& m) {
                ", steps=" + std::to_string(a.steps) + ", rhs_evals=" + std::to_string(a.rhs_evals) + ")";
       });
 
-  auto verify = [](const Params* p, py::object plan_obj, double rtol, double atol, int n_check, long max_steps) {
+  // One check: a Plan or GeneralPlan through `run(plan, options)` (called with the GIL released), plan-like
+  // objects (RetimedPlan, Maneuver) through their own _verify_with (the core's templates, the thread's verifier).
+  auto verify_with = [](const Params* p, py::object plan_obj, double rtol, double atol, int n_check, long max_steps,
+                        auto&& run) {
     const ffplan::VerifyOptions opt = verify_options(rtol, atol, n_check, max_steps);
     ffplan::Result<AC> r;
     if (py::isinstance<PlanD>(plan_obj)) {
       const PlanD& pl = plan_obj.cast<const PlanD&>();
       check_plan_params(p, pl.params);
       py::gil_scoped_release release;
-      r = ffplan::verify_attitude(pl, opt);
+      r = run(pl, opt);
     } else if (py::isinstance<GeneralPlanPy>(plan_obj)) {
       const GeneralPlanD& pl = plan_obj.cast<const GeneralPlanPy&>().pl;
       check_plan_params(p, pl.params);
       py::gil_scoped_release release;
-      r = ffplan::verify_attitude(pl, opt);
-    } else if (py::hasattr(plan_obj, "_verify_with")) {  // plan-like (RetimedPlan, Maneuver): the core's templates
+      r = run(pl, opt);
+    } else if (py::hasattr(plan_obj, "_verify_with")) {
       check_plan_params(p, plan_obj.attr("params").cast<Params>());
       return plan_obj.attr("_verify_with")(rtol, atol, n_check, max_steps).cast<AC>();
     } else {
       throw py::type_error(plan_type_message(plan_obj));
     }
     return value_or_interrupt(r);
+  };
+  // verify_attitude(): the calling thread's verifier (ffplan::verify_attitude keeps one per thread).
+  auto verify = [verify_with](const Params* p, py::object plan_obj, double rtol, double atol, int n_check,
+                              long max_steps) {
+    return verify_with(p, plan_obj, rtol, atol, n_check, max_steps,
+                       [](const auto& pl, const ffplan::VerifyOptions& o) { return ffplan::verify_attitude(pl, o); });
   };
   const char* doc =
       "Independent check of a plan's attitude: SUNDIALS CVODE integrates zero angular momentum in relative\n"
@@ -76,6 +88,76 @@ void bind_verify(py::module_& m) {
       },
       "params"_a, "plan"_a = py::none(), "rtol"_a = 1e-10, "atol"_a = 1e-12, "n_check"_a = 1001,
       "max_steps"_a = 200000, doc);
+
+
+  // ffplan.Verifier: a reusable check with fixed params and options; its CVODE memory is kept between calls.
+  struct VerifierPy {
+    Params params;
+    double rtol, atol;
+    int n_check;
+    long max_steps;
+    std::unique_ptr<ffplan::Verifier> v{new ffplan::Verifier};
+    std::unique_ptr<std::mutex> mu{new std::mutex};  // one check at a time per object (the GIL is released)
+  };
+  py::class_<VerifierPy>(m, "Verifier",
+                         "A reusable attitude check (verify_attitude) for plans of one system: the CVODE memory,\n"
+                         "context and vectors are made once and kept, so that sweeps over many plans pay no set-up.\n"
+                         "verify(plan) gives the same AttitudeCheck as verify_attitude(params, plan, rtol, atol,\n"
+                         "n_check, max_steps). Calls from several threads on one Verifier take turns; give each\n"
+                         "thread its own for parallel checks.")
+      .def(py::init([](const Params& p, double rtol, double atol, int n_check, long max_steps) {
+             // The options are checked here, once, with the core's own messages.
+             ffplan::VerifyOptions o = verify_options(rtol, atol, n_check, max_steps);
+             const ffplan::Status s = ffplan::detail::check_verify_options(o);
+             if (!s) value_or_raise(ffplan::forward_error<AC>(s));
+             VerifierPy v;
+             v.params = p;
+             v.rtol = rtol;
+             v.atol = atol;
+             v.n_check = n_check;
+             v.max_steps = max_steps;
+             return v;
+           }),
+           py::arg("params"), py::arg("rtol") = 1e-10, py::arg("atol") = 1e-12, py::arg("n_check") = 1001,
+           py::arg("max_steps") = 200000,
+           "Makes a verifier for plans of `params`.\n\n"
+           "Parameters\n----------\n"
+           "params : SystemParams\n    The system every verified plan must have been made for (plan.params).\n"
+           "rtol : float\n    CVODE relative tolerance, > 0.\n"
+           "atol : float\n    CVODE absolute tolerance, rad, > 0.\n"
+           "n_check : int\n    Comparison times, uniform on [0, T], in [2, 1e6].\n"
+           "max_steps : int\n    CVODE steps allowed for each whole check, >= 1.\n\n"
+           "Raises\n------\n"
+           "FfplanError\n    ToleranceInvalid or OptionInvalid for bad options.")
+      .def_property_readonly("params", [](const VerifierPy& v) { return v.params; }, "the system of the plans, SystemParams")
+      .def_property_readonly("rtol", [](const VerifierPy& v) { return v.rtol; }, "CVODE relative tolerance")
+      .def_property_readonly("atol", [](const VerifierPy& v) { return v.atol; }, "CVODE absolute tolerance, rad")
+      .def_property_readonly("n_check", [](const VerifierPy& v) { return v.n_check; }, "comparison times")
+      .def_property_readonly("max_steps", [](const VerifierPy& v) { return v.max_steps; }, "CVODE steps per check")
+      .def(
+          "verify",
+          [verify_with](VerifierPy& self, py::object plan) {
+            return verify_with(&self.params, plan, self.rtol, self.atol, self.n_check, self.max_steps,
+                               [&self](const auto& pl, const ffplan::VerifyOptions& o) {
+                                 std::lock_guard<std::mutex> lock(*self.mu);
+                                 return self.v->verify(pl, o);
+                               });
+          },
+          py::arg("plan"),
+          "Checks a plan's attitude with this verifier's options and kept CVODE memory (Eq. 3 integrated along\n"
+          "the plan's joint motion, compared with its theta0(t) and goal).\n\n"
+          "Parameters\n----------\n"
+          "plan : Plan | GeneralPlan | RetimedPlan | Maneuver\n    A plan made for this verifier's params.\n\n"
+          "Returns\n-------\n"
+          "AttitudeCheck\n    The same as verify_attitude(params, plan, rtol, atol, n_check, max_steps).\n\n"
+          "Raises\n------\n"
+          "FfplanError\n    ParamsMismatch (the plan was made for other params), WorkLimit, SolverFailure.\n"
+          "TypeError\n    plan is not a plan.\n"
+          "KeyboardInterrupt\n    Ctrl-C during the integration.")
+      .def("__repr__", [](const VerifierPy& v) {
+        return "Verifier(rtol=" + fmt(v.rtol, "%.3g") + ", atol=" + fmt(v.atol, "%.3g") +
+               ", n_check=" + std::to_string(v.n_check) + ", max_steps=" + std::to_string(v.max_steps) + ")";
+      });
 }
 
 }  // namespace ffplan_py
