@@ -140,6 +140,7 @@ BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar
   }
   const PlanPoly<Scalar> dN = N.derivative(), dC = C.derivative();
   const PlanPoly<Scalar> dNC = poly_mul(dN, C), NdC = poly_mul(N, dC);
+  const PlanPoly<Scalar> R0 = poly_axpy(Scalar(-1), NdC, dNC);  // N'C - N C'
   // f_a(s) = (a - N) / C has f_a' = 0 where R_a = N' C + (a - N) C' = 0.
   for (int piece = 0; piece < 2; ++piece) {
     const Scalar s0 = piece == 0 ? Scalar(0) : Scalar(0.5), s1 = piece == 0 ? Scalar(0.5) : Scalar(1);
@@ -148,8 +149,7 @@ BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar
       const Scalar a = ai == 0 ? -lim : lim;
       // C > 0: b > f_{-1} (h = -1 limits from below), b < f_{+1}; C < 0: the roles swap.
       const bool is_lower = (a < Scalar(0)) == c_pos;
-      PlanPoly<Scalar> R = poly_axpy(Scalar(-1), NdC, dNC);  // N'C - N C'
-      R = poly_axpy(a, dC, R);                                // + a C'
+      const PlanPoly<Scalar> R = poly_axpy(a, dC, R0);  // N'C - N C' + a C'
       Scalar cand[kPolyCap + 2];
       int nc = real_roots_in(R, s0, s1, reinterpret_cast<Scalar(&)[kPolyCap]>(cand));
       cand[nc++] = s0 + (s1 - s0) / Scalar(4);  // any s gives a valid bound: two safe extras
@@ -180,47 +180,100 @@ Scalar slice_width(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar>& b
   return b.U - b.L;
 }
 
-// Golden-section maximisation of a concave (or unimodal) function on [a, b].
+// Golden-section maximisation of a concave (or unimodal) function on [a, b], to rounding (relative) or
+// to 1e-18 of the starting width (absolute, for a maximum at 0), which 0.618^iters reaches for iters >= 87.
+// Hitting the cap `iters` first (only with NaN ends or values) sets *capped.
 template <class Scalar, class F>
-Scalar golden_max(F f, Scalar a, Scalar b, int iters = 100) {
+Scalar golden_max(F f, Scalar a, Scalar b, int iters = 100, bool* capped = nullptr) {
   const Scalar g = Scalar(0.6180339887498948482L);
+  const Scalar eps = std::numeric_limits<Scalar>::epsilon();
+  const Scalar abs_tol = (b - a) * Scalar(1e-18);
   Scalar x1 = b - g * (b - a), x2 = a + g * (b - a);
   Scalar f1 = f(x1), f2 = f(x2);
-  for (int i = 0; i < iters && b - a > std::numeric_limits<Scalar>::epsilon() * (std::fabs(a) + std::fabs(b)); ++i) {
+  int i = 0;
+  for (; i < iters; ++i) {
+    if (!(b - a > eps * (std::fabs(a) + std::fabs(b)) && b - a > abs_tol)) break;
     if (f1 < f2) {
       a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = f(x2);
     } else {
       b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); f1 = f(x1);
     }
   }
+  if (i == iters && capped) *capped = true;
   return f1 > f2 ? x1 : x2;
 }
 
-// Bisection for the boundary of {pred true} between a (true) and b (false).
+// Bisection for the boundary of {pred true} between a (true) and b (false), to adjacent doubles or to
+// 2^-110 of the starting width (absolute, for a boundary at 0), which 200 halvings always reach for
+// finite ends; hitting the cap first (NaN ends) sets *capped.
 template <class Scalar, class Pred>
-Scalar bisect_boundary(Pred inside, Scalar a, Scalar b) {
-  for (int i = 0; i < 200; ++i) {
+Scalar bisect_boundary(Pred inside, Scalar a, Scalar b, bool* capped = nullptr) {
+  using std::fabs;
+  const Scalar abs_tol = fabs(b - a) * Scalar(7.7037197775489434e-34);  // 2^-110
+  int i = 0;
+  for (; i < 200; ++i) {
     const Scalar m = a + (b - a) / Scalar(2);
-    if (m == a || m == b) break;
+    if (m == a || m == b || !(fabs(b - a) > abs_tol)) break;
     if (inside(m)) a = m; else b = m;
   }
+  if (i == 200 && capped) *capped = true;
+  return a;
+}
+
+// The boundary of {f > 0} between a (f(a) = fa > 0) and b (f(b) <= 0 or -inf), for f continuous where finite
+// (the concave b_4 window width): Illinois false position, bisection where f(b) is not finite or the secant
+// point falls outside the middle 98 % of the bracket. Ends like bisect_boundary (adjacent doubles or 2^-110 of
+// the starting width); at most 200 evaluations (*capped beyond, only with NaN ends or values). Returns the
+// last point with f > 0.
+template <class Scalar, class F>
+Scalar boundary_root(F f, Scalar a, Scalar fa, Scalar b, bool* capped = nullptr) {
+  using std::fabs;
+  using std::isfinite;
+  const Scalar abs_tol = fabs(b - a) * Scalar(7.7037197775489434e-34);  // 2^-110
+  Scalar fb = f(b);
+  int side = 0;  // which end the last two steps replaced (Illinois)
+  int i = 0;
+  for (; i < 200; ++i) {
+    const Scalar mid = a + (b - a) / Scalar(2);
+    if (mid == a || mid == b || !(fabs(b - a) > abs_tol)) break;
+    Scalar m = mid;
+    if (isfinite(fb) && fb < fa) {
+      const Scalar t = fa / (fa - fb);  // in (0, 1]
+      if (t > Scalar(0.01) && t < Scalar(0.99)) m = a + t * (b - a);
+    }
+    if (m == a || m == b) m = mid;
+    const Scalar fm = f(m);
+    if (fm > Scalar(0)) {
+      a = m;
+      fa = fm;
+      if (side == 1 && isfinite(fb)) fb /= Scalar(2);
+      side = 1;
+    } else {
+      b = m;
+      fb = fm;
+      if (side == -1) fa /= Scalar(2);
+      side = -1;
+    }
+  }
+  if (i == 200 && capped) *capped = true;
   return a;
 }
 
 /// The b4 in [lo, hi] of the least peak |h| = max_s |h0(s) + hb(s) b4| (convex in b4): golden section,
 /// then the middle of the flat top (a whole sub-interval attains the minimum when an end value of h sets it).
 template <class Scalar>
-Scalar least_peak_b4(const PlanPoly<Scalar>& h0, const PlanPoly<Scalar>& hb, Scalar lo, Scalar hi) {
+Scalar least_peak_b4(const PlanPoly<Scalar>& h0, const PlanPoly<Scalar>& hb, Scalar lo, Scalar hi,
+                     bool* capped = nullptr) {
   using std::fabs;
   auto peak = [&](Scalar b) {
     const Range<Scalar> r = range_on(poly_axpy(b, hb, h0), Scalar(0), Scalar(1));
     return fabs(r.min) > fabs(r.max) ? fabs(r.min) : fabs(r.max);
   };
-  const Scalar bs = golden_max([&](Scalar b) { return -peak(b); }, lo, hi);
+  const Scalar bs = golden_max([&](Scalar b) { return -peak(b); }, lo, hi, 100, capped);
   const Scalar best = peak(bs);
   const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon();
   auto flat = [&](Scalar b) { return peak(b) <= best + tol; };
-  const Scalar b1 = bisect_boundary(flat, bs, lo), b2 = bisect_boundary(flat, bs, hi);
+  const Scalar b1 = bisect_boundary(flat, bs, lo, capped), b2 = bisect_boundary(flat, bs, hi, capped);
   return (b1 + b2) / Scalar(2);
 }
 
@@ -355,13 +408,55 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
   if (clip_lo) xa = -amax;
   if (clip_hi) xb = amax;
   if (!(xa < xb)) return make_result(R);
+  // The width of the b_4 window is concave in x: find one x inside (the middle of [xa, xb] usually is; else
+  // golden-section search for the widest, stopping at the first positive width), then each end by a
+  // safeguarded false-position search on the width.
   auto width = [&](Scalar x) { return detail::slice_width(A, x, bounds); };
-  const Scalar xs = detail::golden_max(width, xa, xb);
-  if (!(width(xs) > Scalar(0))) return make_result(R);
-  auto inside = [&](Scalar x) { return width(x) > Scalar(0); };
+  bool capped = false;
+  Scalar xs = xa + (xb - xa) / Scalar(2);
+  Scalar ws = width(xs);
+  if (!(ws > Scalar(0))) {
+    // golden_max's steps, ending at the first positive width (the rest of the search could not change the answer)
+    Scalar a = xa, b = xb;
+    const Scalar g = Scalar(0.6180339887498948482L);
+    Scalar x1 = b - g * (b - a), x2 = a + g * (b - a);
+    Scalar f1 = width(x1), f2 = width(x2);
+    const Scalar eps = std::numeric_limits<Scalar>::epsilon(), abs_tol = (b - a) * Scalar(1e-18);
+    int it = 0;
+    for (; it < 100 && !(f1 > Scalar(0)) && !(f2 > Scalar(0)); ++it) {
+      if (!(b - a > eps * (fabs(a) + fabs(b)) && b - a > abs_tol)) break;
+      if (f1 < f2) {
+        a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = width(x2);
+      } else {
+        b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); f1 = width(x1);
+      }
+    }
+    if (f1 > Scalar(0) || f2 > Scalar(0)) {
+      xs = f1 > f2 ? x1 : x2;
+      ws = f1 > f2 ? f1 : f2;
+    } else if (it == 100) {
+      return make_error<Reachability<Scalar>>(ErrorCode::WorkLimit,
+                                              "reachable_attitudes: the search for a reachable attitude did not end in "
+                                              "100 golden-section steps");
+    } else {
+      return make_result(R);
+    }
+  }
   R.empty = false;
-  R.lo = detail::bisect_boundary(inside, xs, xa);
-  R.hi = detail::bisect_boundary(inside, xs, xb);
+  // An end set by the search range itself (h(w_mid) = +-1, the single-segment bound or the angle limit, known
+  // in closed form) is recognised by a positive width a few ulps inside it; then only those ulps are bisected.
+  auto end_of = [&](Scalar e) {
+    const Scalar e_in = e + (xs > e ? Scalar(1) : Scalar(-1)) * Scalar(16) * std::numeric_limits<Scalar>::epsilon() *
+                                (fabs(e) > Scalar(1) ? fabs(e) : Scalar(1));
+    if ((xs > e ? e_in < xs : e_in > xs) && width(e_in) > Scalar(0))
+      return detail::bisect_boundary([&](Scalar x) { return width(x) > Scalar(0); }, e_in, e, &capped);
+    return detail::boundary_root(width, xs, ws, e, &capped);
+  };
+  R.lo = end_of(xa);
+  R.hi = end_of(xb);
+  if (capped)
+    return make_error<Reachability<Scalar>>(ErrorCode::WorkLimit,
+                                            "reachable_attitudes: an end of the interval did not converge in 200 steps");
   const Scalar w_mid = A.w_in + dw / Scalar(2);
   for (int e = 0; e < 2; ++e) {
     ReachEnd<Scalar>& end = e == 0 ? R.at_lo : R.at_hi;
