@@ -140,10 +140,13 @@ test-sundials7: deps
 BENCH_BUILD ?= $(BUILD)-bench
 bench: deps venv
 	cmake -S . -B $(BENCH_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DFFPLAN_BUILD_BENCH=ON \
-	  -DFFPLAN_BUILD_TESTS=OFF -DFFPLAN_BUILD_EXAMPLES=OFF
+	  -DFFPLAN_BUILD_TESTS=OFF -DFFPLAN_BUILD_EXAMPLES=OFF \
+	  -DFFPLAN_PINOCCHIO_PREFIX="$$($(PY) -c 'import pathlib, pinocchio; print(pathlib.Path(pinocchio.__file__).parents[4])' 2>/dev/null)"
 	cmake --build $(BENCH_BUILD) -j $(JOBS)
 	./$(BENCH_BUILD)/bench/bench_core
 	./$(BENCH_BUILD)/bench/bench_plan_distribution
+	@if [ -x $(BENCH_BUILD)/bench/bench_pinocchio ]; then ./$(BENCH_BUILD)/bench/bench_pinocchio; \
+	  else echo "bench_pinocchio: skipped (pin is not installed in $(VENV))"; fi
 	@if [ -f bench/bench_python.py ]; then $(PY) bench/bench_python.py; fi
 	$(PY) bench/bench_limits.py
 	$(PY) bench/bench_campaign.py

@@ -155,6 +155,26 @@ int main() {
   char note[160];
   std::snprintf(note, sizeof note, "exact (%.4f, %.4f) deg, grid [%.1f, %.1f] deg", R.lo / d, R.hi / d, glo, ghi);
   row("reachable_attitudes() exact", t_reach, "grid scan 0.5 deg x 0.5 (1441x401)", t_grid, note);
+  {  // the previous search on the same problem: golden section for the widest b4 window, bisection to each end
+    const auto prev = [&] {
+      const auto A = affine_h(p, a, 60 * d, 70 * d).value;
+      const B4Bounds<double> B = B4Bounds<double>::paper();
+      const double hx = A.hx(0.5), h0 = A.h0(0.5);
+      double m1 = A.x_ref + (-kHLimit - h0) / hx, m2 = A.x_ref + (kHLimit - h0) / hx;
+      if (m1 > m2) std::swap(m1, m2);
+      const auto sb = detail::single_segment_bound(A);
+      const double xa = std::max(sb.lo, m1), xb = std::min(sb.hi, m2);
+      auto width = [&](double x) { return detail::slice_width(A, x, B); };
+      auto inside = [&](double x) { return width(x) > 0; };
+      const double xs = detail::golden_max(width, xa, xb);
+      return std::make_pair(detail::bisect_boundary(inside, xs, xa), detail::bisect_boundary(inside, xs, xb));
+    };
+    const double t_prev = median_time([&] { g_sink = g_sink + prev().first; });
+    const auto pe = prev();
+    std::snprintf(note, sizeof note, "ends differ by %.1e, %.1e rad (goal: < 20 us)", std::fabs(pe.first - R.lo),
+                  std::fabs(pe.second - R.hi));
+    row("reachable_attitudes() exact", t_reach, "golden section + bisection (previous)", t_prev, note);
+  }
 
   // 4. Exact b4 interval vs a scan of b4 over (-200, 200) step 0.01.
   const double t_bi = median_time([&] { g_sink = g_sink + b4_interval(p, a, g).value.lo; });
@@ -205,6 +225,12 @@ int main() {
   std::snprintf(note, sizeof note, "CVODE %ld steps, %ld rhs, err %.1e; RK4 %d steps, err %.1e", chk.steps, chk.rhs_evals,
                 chk.max_error, nsteps, rk_err);
   row("verify_attitude() CVODE Adams rtol 1e-10", t_cv, "fixed-step RK4, same error or better", t_rk, note);
+  {  // the kept CVODE memory against a fresh one per call (context, memory, vectors made and freed each time)
+    Verifier ver(vo);
+    const double t_keep = median_time([&] { g_sink = g_sink + ver.verify(pl).value.max_error; }, 5);
+    const double t_fresh = median_time([&] { g_sink = g_sink + Verifier(vo).verify(pl).value.max_error; }, 5);
+    row("Verifier::verify() (CVODE memory kept)", t_keep, "a fresh Verifier per call (CVODE set-up)", t_fresh);
+  }
 
   // 6. Time-optimal re-timing (TOPP-RA, 1001 knots) of the example's path under |tau| <= 1 N m, |q_dot| <= 0.5
   //    rad/s, against the closed-form minimum-duration quintic and against the path evaluations it needs

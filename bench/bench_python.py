@@ -166,6 +166,10 @@ def main():
         row("verify_attitude() CVODE Adams rtol 1e-10", t_cv, "scipy solve_ivp DOP853, same tolerances", t_sp,
             f"(CVODE {chk.steps} steps, {chk.rhs_evals} rhs, final err {chk.final_error:.1e}; "
             f"DOP853 {len(sol.t) - 1} steps, {sol.nfev} rhs, final err {err:.1e})")
+        ver = ffplan.Verifier(P, rtol=1e-10, atol=1e-12)
+        t_ver = median_time(lambda: ver.verify(pl), reps=5)
+        row("ffplan.Verifier.verify() (kept CVODE memory)", t_ver, "scipy solve_ivp DOP853, same tolerances", t_sp,
+            "(goal: >= 50x)")
     except ImportError:
         print("verify_attitude(): scipy not installed, no baseline")
 
