@@ -87,7 +87,7 @@ test-fuzz: deps
 test-python: venv
 	$(PY) -m pytest -q tests/python
 
-test: test-cpp test-asan test-fuzz test-python test-wheel firmware lint
+test: test-cpp test-asan test-fuzz test-python test-wheel docs firmware lint
 
 # Release artefacts (packaging/dist.sh): dist/ffplan-X.tar.gz (sdist) and a manylinux wheel with CVODE
 # bundled by auditwheel. test-wheel installs that wheel into a fresh venv and runs tests/python against
@@ -102,9 +102,11 @@ dist: $(DIST_BUILD)/.dist-stamp
 test-wheel: dist
 	packaging/test_wheel.sh $(DIST_BUILD)
 
-# API reference (packaging/docs.sh): Doxygen (docs/Doxyfile) and Sphinx (docs/python, on the wheel) into
-# build-docs/, then the index pages and the page of ffplan.plan checked in headless Chromium. Not in
-# make test yet: the Doxygen and Sphinx warnings are not down to zero (FFPLAN_DOCS_STRICT=1 fails on them).
+# API reference (packaging/docs.sh): Doxygen (docs/Doxyfile) and Sphinx with numpydoc and MyST (docs/python, on
+# the wheel; in the venv build-docs/venv) into build-docs/, every warning an error; then the index pages, the page
+# of ffplan.plan and two derivation pages checked in headless Chromium (docs/check_pages.py; screenshots in
+# build-docs/screens/). tests/python/test_docstrings.py (in test-python) lists any public callable without
+# numpydoc Parameters / Returns or with an untyped signature.
 DOCS_APT := doxygen chromium
 docs: dist
 	@missing=""; for p in $(DOCS_APT); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \

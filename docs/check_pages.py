@@ -2,13 +2,16 @@
 
 For each page given: headless Chromium (Debian's) loads it, prints the rendered DOM and takes a
 screenshot (<out>/screens/<name>.png). The check fails when the page did not render, when the rendered
-page lacks the text expected on it, or when a local link or image of the page points to a file or an
-anchor that does not exist.
+page lacks the text expected on it, when a local link or image of the page points to a file or an
+anchor that does not exist, when the rendered page shows a cross-reference that did not resolve (Sphinx:
+an xref outside a link; Doxygen: a @ref or \\ref left as text), or when a Python signature on it shows
+an untyped `object` parameter.
 
 Usage: python docs/check_pages.py OUT_DIR PAGE[=EXPECTED TEXT] ...   (PAGE relative to OUT_DIR)
 """
 import html.parser
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -37,6 +40,39 @@ class _Links(html.parser.HTMLParser):
                 self.links.append(a[key])
 
 
+class _Rendered(html.parser.HTMLParser):
+    """The rendered DOM: unresolved cross-references and the text of Python signatures."""
+
+    def __init__(self):
+        super().__init__()
+        self.stack, self.unresolved, self.signatures, self._sig = [], [], [], None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        classes = (a.get("class") or "").split()
+        if tag in ("span", "code") and "xref" in classes and not any(t == "a" for t, _ in self.stack):
+            self.unresolved.append("")
+        if tag == "dt" and "sig" in classes:
+            self._sig = len(self.stack)
+            self.signatures.append("")
+        if tag not in ("br", "img", "meta", "link", "input", "hr", "wbr"):
+            self.stack.append((tag, classes))
+
+    def handle_endtag(self, tag):
+        for i in range(len(self.stack) - 1, -1, -1):
+            if self.stack[i][0] == tag:
+                del self.stack[i:]
+                break
+        if self._sig is not None and len(self.stack) <= self._sig:
+            self._sig = None
+
+    def handle_data(self, data):
+        if self.unresolved and self.unresolved[-1] == "" and any("xref" in c for _, c in self.stack[-2:]):
+            self.unresolved[-1] = data.strip()
+        if self._sig is not None:
+            self.signatures[-1] += data
+
+
 def _parse(path):
     p = _Links()
     with open(path, encoding="utf-8", errors="replace") as f:
@@ -61,8 +97,19 @@ def check(out, page, expected, profile):
     dom = chromium(["--dump-dom", url], profile)
     if dom.returncode != 0 or "<body" not in dom.stdout:
         problems.append(f"{page}: Chromium did not render it (exit {dom.returncode}): {dom.stderr[-300:]}")
-    elif expected and expected not in html.unescape(dom.stdout):
-        problems.append(f"{page}: the rendered page does not show '{expected}'")
+    else:
+        if expected and expected not in html.unescape(dom.stdout):
+            problems.append(f"{page}: the rendered page does not show '{expected}'")
+        rendered = _Rendered()
+        rendered.feed(dom.stdout)
+        for ref in rendered.unresolved:
+            problems.append(f"{page}: unresolved cross-reference '{ref}'")
+        for sig in rendered.signatures:
+            sig = " ".join(sig.split())
+            if re.search(r":\s*object\b", sig):
+                problems.append(f"{page}: untyped parameter (object) in the signature {sig[:160]}")
+        if re.search(r"[@\\]ref\s+\w", html.unescape(dom.stdout)):
+            problems.append(f"{page}: a Doxygen \\ref left as text")
     shot = os.path.join(out, "screens", page.replace("/", "_").replace(".html", ".png"))
     os.makedirs(os.path.dirname(shot), exist_ok=True)
     r = chromium(["--virtual-time-budget=3000", f"--screenshot={shot}", url], profile)
