@@ -43,7 +43,7 @@ n_sph=$(grep -c "WARNING\|ERROR" "$OUT/sphinx-warnings.txt" || true)
 "$venv/bin/python" docs/check_pages.py "$OUT" \
   "cpp/index.html=ffplan C++ API" "cpp/files.html=planner.hpp" \
   "python/index.html=ffplan Python API" "python/generated/ffplan.plan.html=ffplan.plan" \
-  "python/equations.html=Eq. 28" "python/theory.html=Paths apart from timing" || status=1
+  "python/equations.html=Eqs. 28-30" "python/theory.html=Paths apart from timing" || status=1
 
 echo "docs: C++ $OUT/cpp/index.html ($n_dox Doxygen warnings), Python $OUT/python/index.html ($n_sph Sphinx warnings)"
 exit $status

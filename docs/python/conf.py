@@ -24,7 +24,7 @@ autodoc_default_options = {"members": True, "undoc-members": True, "show-inherit
 nitpicky = True  # every cross-reference must resolve (make docs counts the warnings)
 nitpick_ignore_regex = [
     ("py:class", r"numpy(\..*)?"),
-    ("py:class", r"enum\..*"),  # the standard library (no intersphinx: the docs build is offline)
+    ("py:class", r"(enum|typing|datetime|collections\.abc)\..*"),  # the standard library (no intersphinx: offline)
 ]
 html_theme = "alabaster"
 html_title = f"ffplan {release} Python API"

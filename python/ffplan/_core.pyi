@@ -5,7 +5,7 @@ configuration has shape (k,), a batch (N, k); results follow the same form.
 Paper: Papadopoulos & Nanos, "On Configuration Planning for Free-floating Space Robots".
 """
 import enum
-from typing import Iterator
+from typing import Iterator, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -325,15 +325,15 @@ def plan(
     b4: float | None = 1.0,
     degree: int = 4,
     shape: ArrayLike | None = None,
-    method: str = "auto",
+    method: Literal["auto", "analytic", "numeric"] = "auto",
     *,
     min_margin: float = 0.0,
     limits: Limits | None = None,
 ) -> Plan | GeneralPlan:
     """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError."""
 def verify_attitude(
-    params: SystemParams | Plan | GeneralPlan | Maneuver,
-    plan: Plan | GeneralPlan | Maneuver | None = None,
+    params: SystemParams | Plan | GeneralPlan | Maneuver | RetimedPlan,
+    plan: Plan | GeneralPlan | Maneuver | RetimedPlan | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
     n_check: int = 1001,
@@ -547,7 +547,7 @@ def max_margin_shape(
     """(shape, margin) for u(w) of the given degree (Eqs. 27, 31); raises PlanningError."""
 def simulate(
     params: SystemParams,
-    plan: Plan | GeneralPlan | Maneuver,
+    plan: Plan | GeneralPlan | Maneuver | RetimedPlan,
     true_params: SystemParams | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,

@@ -52,11 +52,31 @@ def sensitivity(
 
     For every parameter in ``names`` and every relative error in ``fractions``, the plan's torques
     (computed with ``params`` = plan.params) drive a system whose parameter is scaled by (1 + fraction),
-    from rest at theta_in, integrated by CVODE (``simulate``, reduced model Eq. 1 + Eq. 3). Returns one
-    SensitivityRecord per case, in the order names x fractions; errors in rad. plan may be a Plan or a
-    GeneralPlan (any mount point). With the arm on the
-    spacecraft CM (r0 = 0), I0 theta0_ddot = -tau_1, so an I0 error e gives an attitude error of
+    from rest at theta_in, integrated by CVODE (``simulate``, reduced model Eq. 1 + Eq. 3). With the arm
+    on the spacecraft CM (r0 = 0), I0 theta0_ddot = -tau_1, so an I0 error e gives an attitude error of
     |theta0_fin - theta0_in| * e / (1 + e) whatever the arm does.
+
+    Parameters
+    ----------
+    params : SystemParams
+        The planning model (plan.params).
+    plan : Plan or GeneralPlan
+        The plan whose torques are applied (any mount point).
+    fractions : sequence of float, default (-0.1, -0.05, -0.01, 0.01, 0.05, 0.1)
+        Relative parameter errors, each finite and > -1.
+    names : sequence of str, default ('m0', 'I0', 'm2', 'I2')
+        Parameters to perturb, among m0..m2, I0..I2, l0..l2, r0..r2.
+
+    Returns
+    -------
+    list of SensitivityRecord
+        One record per case, in the order names x fractions; errors in rad.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, a string instead of a sequence of names, or a fraction that is not a finite
+        real number > -1.
     """
     if isinstance(names, str):
         raise ValueError(f"names must be a sequence of parameter names, got the string {names!r}")

@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 import numpy as np
+
+from ._core import GeneralPlan, Maneuver, Plan, RetimedPlan, Trajectory
 
 __all__ = ["CSV_COLUMNS", "MAX_SAMPLES", "Column", "sample_at_rate", "rate_times", "csv_text",
            "ros_joint_trajectory_yaml", "aem_text", "JOINT_NAMES", "DEFAULT_EPOCH"]
@@ -68,7 +70,7 @@ def rate_times(T: float, hz: float) -> np.ndarray:
     return t
 
 
-def sample_at_rate(plan, hz: float):
+def sample_at_rate(plan: Plan | GeneralPlan | Maneuver | RetimedPlan, hz: float) -> Trajectory:
     """The plan sampled at a fixed control rate: times 0, 1/hz, 2/hz, ... and exactly T last.
 
     Parameters
@@ -133,7 +135,7 @@ def _matrix(traj) -> np.ndarray:
     return np.column_stack(cols)
 
 
-def csv_text(traj) -> str:
+def csv_text(traj: Trajectory) -> str:
     """The trajectory as CSV text: a header of CSV_COLUMNS names (units in the names), one row per sample.
 
     Parameters
@@ -168,7 +170,7 @@ def _flow(xs) -> str:
     return "[" + ", ".join(repr(float(x)) for x in xs) + "]"
 
 
-def ros_joint_trajectory_yaml(traj, joint_names=JOINT_NAMES, frame_id: str = "") -> str:
+def ros_joint_trajectory_yaml(traj: Trajectory, joint_names: Sequence[str] = JOINT_NAMES, frame_id: str = "") -> str:
     """A ROS 2 ``trajectory_msgs/msg/JointTrajectory`` as YAML (the layout of ``ros2 topic echo``).
 
     Parameters
@@ -220,7 +222,7 @@ def _epoch_text(epoch: _dt.datetime, t: float) -> str:
     return e.strftime("%Y-%m-%dT%H:%M:%S") + f".{ns_total % 1_000_000_000:09d}"
 
 
-def aem_text(traj, *, epoch: _dt.datetime = DEFAULT_EPOCH, object_name: str = "SPACECRAFT",
+def aem_text(traj: Trajectory, *, epoch: _dt.datetime = DEFAULT_EPOCH, object_name: str = "SPACECRAFT",
              object_id: str = "FFPLAN-1", ref_frame: str = "EME2000", originator: str = "ffplan",
              creation_date: _dt.datetime | None = None, comment: str | None = None) -> str:
     """The spacecraft attitude theta0(t) as a CCSDS Attitude Ephemeris Message (AEM version 1.0, KVN text).

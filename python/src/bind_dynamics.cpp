@@ -6,7 +6,7 @@ namespace ffplan_py {
 void bind_dynamics(py::module_& m) {
   m.def(
       "pfaffian",
-      [](const Params& p, py::object theta_obj) {
+      [](const Params& p, ArrayLike theta_obj) {
         const Rows th = as_rows(theta_obj, "theta", 3);
         const Batch b = common_batch({{"theta", bs(th)}});
         auto out = make_out(b, {3});
@@ -20,11 +20,27 @@ void bind_dynamics(py::module_& m) {
       },
       "params"_a, "theta"_a,
       "[P, Q, R] of the Pfaffian form P dtheta0 + Q dtheta1 + R dtheta2 = 0 (Eqs. 5, 6).\n"
-      "theta: absolute angles (theta0, theta1, theta2), rad, shape (3,) or (N, 3). Returns shape (3,) or (N, 3), kg m^2.");
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot (masses, inertias, lengths, mount point).\n"
+      "theta : array_like, shape (3,) or (N, 3)\n"
+      "    Absolute angles (theta0, theta1, theta2), rad.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "numpy.ndarray, shape (3,) or (N, 3)\n"
+      "    P, Q, R, kg m^2.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "ValueError\n"
+      "    When theta has the wrong shape or is not finite.");
 
   m.def(
       "angular_momentum",
-      [](const Params& p, py::object theta_obj, py::object theta_dot_obj) -> py::object {
+      [](const Params& p, ArrayLike theta_obj, ArrayLike theta_dot_obj) -> FloatOrArray {
         const Rows th = as_rows(theta_obj, "theta", 3);
         const Rows thd = as_rows(theta_dot_obj, "theta_dot", 3, Quantity::Rate);
         const Batch b = common_batch({{"theta", bs(th)}, {"theta_dot", bs(thd)}});
@@ -36,12 +52,30 @@ void bind_dynamics(py::module_& m) {
         return std::move(out);
       },
       "params"_a, "theta"_a, "theta_dot"_a,
-      "Angular momentum about the system CM, D0 theta0_dot + D1 theta1_dot + D2 theta2_dot (Eq. 4), kg m^2/s.\n"
-      "theta, theta_dot: absolute angles (rad) and rates (rad/s), shape (3,) or (N, 3). Returns a float or shape (N,).");
+      "Angular momentum about the system CM, D0 theta0_dot + D1 theta1_dot + D2 theta2_dot (Eq. 4).\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "theta : array_like, shape (3,) or (N, 3)\n"
+      "    Absolute angles, rad.\n"
+      "theta_dot : array_like, shape (3,) or (N, 3)\n"
+      "    Absolute rates, rad/s.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "float or numpy.ndarray, shape (N,)\n"
+      "    The angular momentum, kg m^2/s (a float for a single configuration).\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "ValueError\n"
+      "    When an argument has the wrong shape or is not finite, or the batch sizes differ.");
 
   m.def(
       "d_terms",
-      [](const Params& p, py::object q_obj) {
+      [](const Params& p, ArrayLike q_obj) {
         const Rows q = as_rows(q_obj, "q", 2);
         const Batch b = common_batch({{"q", bs(q)}});
         auto d = make_out(b, {3, 3});
@@ -59,12 +93,32 @@ void bind_dynamics(py::module_& m) {
         return py::make_tuple(d, Dj, D);
       },
       "params"_a, "q"_a,
-      "The D-terms of Appendix A (Eq. A1) at relative joint angles q = (q1, q2), rad, shape (2,) or (N, 2).\n"
-      "Returns (d, D_j, D): the symmetric 0d_ij matrix (3, 3), D_j = sum_i 0d_ij (3,), D = sum_j D_j; kg m^2.");
+      "The D-terms of Appendix A (Eq. A1) at the relative joint angles q.\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "q : array_like, shape (2,) or (N, 2)\n"
+      "    Relative joint angles (q1, q2), rad.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "d : numpy.ndarray, shape (3, 3) or (N, 3, 3)\n"
+      "    The symmetric matrix 0d_ij, kg m^2.\n"
+      "D_j : numpy.ndarray, shape (3,) or (N, 3)\n"
+      "    D_j = sum_i 0d_ij, kg m^2.\n"
+      "D : float or numpy.ndarray, shape (N,)\n"
+      "    D = sum_j D_j, kg m^2.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "ValueError\n"
+      "    When q has the wrong shape or is not finite.");
 
   m.def(
       "reduced_inertia",
-      [](const Params& p, py::object q_obj) {
+      [](const Params& p, ArrayLike q_obj) {
         const Rows q = as_rows(q_obj, "q", 2);
         const Batch b = common_batch({{"q", bs(q)}});
         auto out = make_out(b, {2, 2});
@@ -77,12 +131,28 @@ void bind_dynamics(py::module_& m) {
         return out;
       },
       "params"_a, "q"_a,
-      "Reduced system inertia matrix H(q) of Eq. 1 (Appendix A, Eq. A2), kg m^2.\n"
-      "q: relative joint angles (q1, q2), rad, shape (2,) or (N, 2). Returns shape (2, 2) or (N, 2, 2).");
+      "Reduced system inertia matrix H(q) of Eq. 1 (Appendix A, Eq. A2).\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "q : array_like, shape (2,) or (N, 2)\n"
+      "    Relative joint angles (q1, q2), rad.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "numpy.ndarray, shape (2, 2) or (N, 2, 2)\n"
+      "    H(q), kg m^2.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "ValueError\n"
+      "    When q has the wrong shape or is not finite.");
 
   m.def(
       "coriolis",
-      [](const Params& p, py::object q_obj, py::object qd_obj) {
+      [](const Params& p, ArrayLike q_obj, ArrayLike qd_obj) {
         const Rows q = as_rows(q_obj, "q", 2);
         const Rows qd = as_rows(qd_obj, "q_dot", 2, Quantity::Rate);
         const Batch b = common_batch({{"q", bs(q)}, {"q_dot", bs(qd)}});
@@ -96,13 +166,32 @@ void bind_dynamics(py::module_& m) {
         return out;
       },
       "params"_a, "q"_a, "q_dot"_a,
-      "Coriolis/centrifugal matrix C(q, q_dot) of Eq. 1 (not printed in the paper: derived from H(q) of Eq. A2\n"
-      "by Christoffel symbols, so that dH/dt - 2C is skew). q (rad), q_dot (rad/s): shape (2,) or (N, 2).\n"
-      "Returns shape (2, 2) or (N, 2, 2), kg m^2/s.");
+      "Coriolis/centrifugal matrix C(q, q_dot) of Eq. 1.\n"
+      "\n"
+      "Not printed in the paper: derived from H(q) of Eq. A2 by Christoffel symbols, so that dH/dt - 2C is skew.\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "q : array_like, shape (2,) or (N, 2)\n"
+      "    Relative joint angles, rad.\n"
+      "q_dot : array_like, shape (2,) or (N, 2)\n"
+      "    Joint rates, rad/s.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "numpy.ndarray, shape (2, 2) or (N, 2, 2)\n"
+      "    C(q, q_dot), kg m^2/s.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "ValueError\n"
+      "    When an argument has the wrong shape or is not finite, or the batch sizes differ.");
 
   m.def(
       "joint_torques",
-      [](const Params& p, py::object q_obj, py::object qd_obj, py::object qdd_obj) {
+      [](const Params& p, ArrayLike q_obj, ArrayLike qd_obj, ArrayLike qdd_obj) {
         const Rows q = as_rows(q_obj, "q", 2);
         const Rows qd = as_rows(qd_obj, "q_dot", 2, Quantity::Rate);
         const Rows qdd = as_rows(qdd_obj, "q_ddot", 2, Quantity::Acceleration);
@@ -117,12 +206,32 @@ void bind_dynamics(py::module_& m) {
         return out;
       },
       "params"_a, "q"_a, "q_dot"_a, "q_ddot"_a,
-      "Joint torques tau = H(q) q_ddot + C(q, q_dot) q_dot (Eq. 1), N m: tau_1 on the upper arm, tau_2 on the forearm.\n"
-      "q (rad), q_dot (rad/s), q_ddot (rad/s^2): shape (2,) or (N, 2). Returns shape (2,) or (N, 2).");
+      "Joint torques tau = H(q) q_ddot + C(q, q_dot) q_dot (Eq. 1).\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "q : array_like, shape (2,) or (N, 2)\n"
+      "    Relative joint angles, rad.\n"
+      "q_dot : array_like, shape (2,) or (N, 2)\n"
+      "    Joint rates, rad/s.\n"
+      "q_ddot : array_like, shape (2,) or (N, 2)\n"
+      "    Joint accelerations, rad/s^2.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "numpy.ndarray, shape (2,) or (N, 2)\n"
+      "    tau_1 (upper arm) and tau_2 (forearm), N m.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "ValueError\n"
+      "    When an argument has the wrong shape or is not finite, or the batch sizes differ.");
 
   m.def(
       "spacecraft_rate",
-      [](const Params& p, py::object q_obj, py::object qd_obj) -> py::object {
+      [](const Params& p, ArrayLike q_obj, ArrayLike qd_obj) -> FloatOrArray {
         const Rows q = as_rows(q_obj, "q", 2);
         const Rows qd = as_rows(qd_obj, "q_dot", 2, Quantity::Rate);
         const Batch b = common_batch({{"q", bs(q)}, {"q_dot", bs(qd)}});
@@ -133,12 +242,30 @@ void bind_dynamics(py::module_& m) {
         return std::move(out);
       },
       "params"_a, "q"_a, "q_dot"_a,
-      "Spacecraft rate theta0_dot that keeps the angular momentum zero (Eqs. 2-3), rad/s.\n"
-      "q (rad), q_dot (rad/s): shape (2,) or (N, 2). Returns a float or shape (N,).");
+      "Spacecraft rate theta0_dot that keeps the angular momentum zero (Eqs. 2-3).\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "q : array_like, shape (2,) or (N, 2)\n"
+      "    Relative joint angles, rad.\n"
+      "q_dot : array_like, shape (2,) or (N, 2)\n"
+      "    Joint rates, rad/s.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "float or numpy.ndarray, shape (N,)\n"
+      "    theta0_dot, rad/s (a float for a single configuration).\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "ValueError\n"
+      "    When an argument has the wrong shape or is not finite, or the batch sizes differ.");
 
   m.def(
       "relative_angles",
-      [](py::object theta_obj) -> py::object {
+      [](ArrayLike theta_obj) -> FloatArray {
         const Rows th = as_rows(theta_obj, "theta", 3);
         auto out = make_out(Batch{th.single, th.n}, {2});
         for (py::ssize_t i = 0; i < th.n; ++i) {
@@ -149,12 +276,26 @@ void bind_dynamics(py::module_& m) {
         return std::move(out);
       },
       "theta"_a,
-      "Relative joint angles q1 = theta1 - theta0, q2 = theta2 - theta1 (rad) of absolute angles theta, shape (3,)\n"
-      "or (N, 3). Returns shape (2,) or (N, 2).");
+      "Relative joint angles q1 = theta1 - theta0, q2 = theta2 - theta1 of absolute angles.\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "theta : array_like, shape (3,) or (N, 3)\n"
+      "    Absolute angles (theta0, theta1, theta2), rad.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "numpy.ndarray, shape (2,) or (N, 2)\n"
+      "    (q1, q2), rad.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "ValueError\n"
+      "    When theta has the wrong shape or is not finite.");
 
   m.def(
       "body_positions",
-      [](const Params& p, py::object theta_obj) {
+      [](const Params& p, ArrayLike theta_obj) {
         const Rows th = as_rows(theta_obj, "theta", 3);
         const Batch b{th.single, th.n};
         const char* names[6] = {"c0", "j1", "c1", "j2", "c2", "ee"};
@@ -171,8 +312,24 @@ void bind_dynamics(py::module_& m) {
         return d;
       },
       "params"_a, "theta"_a,
-      "The points of the robot (paper Fig. 1) for absolute angles theta ((3,) or (N, 3), rad), with the system CM\n"
-      "at the origin: a dict with c0, c1, c2 (body CMs), j1, j2 (joints) and ee (end effector), each (2,) or (N, 2), m.");
+      "The points of the robot (paper Fig. 1), with the system CM at the origin.\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "theta : array_like, shape (3,) or (N, 3)\n"
+      "    Absolute angles, rad.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "dict of str to numpy.ndarray\n"
+      "    c0, c1, c2 (body CMs), j1, j2 (joints) and ee (end effector), each of shape (2,) or (N, 2), m.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "ValueError\n"
+      "    When theta has the wrong shape or is not finite.");
 }
 
 }  // namespace ffplan_py

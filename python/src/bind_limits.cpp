@@ -204,7 +204,7 @@ const PlanD& plan_arg(py::handle obj) {
   return obj.cast<const PlanD&>();
 }
 
-MinimumDurationPy minimum_duration_any(py::object plan_obj, const LimitsD& L) {
+MinimumDurationPy minimum_duration_any(ffplan_py::PlanArg plan_obj, const LimitsD& L) {
   const PlanD& pl = plan_arg(plan_obj);
   ffplan::RangeViolation<double> where;
   ffplan::Result<ffplan::MinimumDuration<PlanD>> r;
@@ -244,7 +244,8 @@ RetimedPy retime_plan(const PlanD& pl, const LimitsD& L, const std::string& meth
   return RetimedPy{out, pl, L, method, n_knots, window};
 }
 
-RetimedPy retime_any(py::object plan_obj, const LimitsD& L, const std::string& method, int n_knots, py::object window_obj) {
+RetimedPy retime_any(ffplan_py::PlanArg plan_obj, const LimitsD& L, const std::string& method, int n_knots,
+                     ffplan_py::OptFloat window_obj) {
   const PlanD& pl = plan_arg(plan_obj);
   double window = 0;
   if (!window_obj.is_none()) {
@@ -308,7 +309,7 @@ py::array_t<double> out_array(bool scalar, py::ssize_t n, std::vector<py::ssize_
 }
 
 /// Temporary: the fields of Trajectory (see the note at the top).
-ffplan_py::Trajectory sample_retimed(const RetimedPy& R, py::object t_obj) { return ffplan_py::sample_plan(*R.r, t_obj); }
+ffplan_py::Trajectory sample_retimed(const RetimedPy& R, ffplan_py::ArrayLike t_obj) { return ffplan_py::sample_plan(*R.r, t_obj); }
 
 template <class F>
 py::array_t<double> map_values(py::object x_obj, const char* name, F f) {
@@ -361,7 +362,26 @@ void bind_limits(py::module_& m) {
                       "and > 0), |q_ddot_j| <= q_ddot_max[j] (optional; inf: no bound for that joint) and\n"
                       "lo_j <= q_j <= hi_j for q_range = ((lo1, hi1), (lo2, hi2)) (optional; a None entry or +-inf: no\n"
                       "bound). Checked on construction: FfplanError (code LimitsInvalid) naming the field and value.")
-      .def(py::init(&make_limits), "tau_max"_a, "q_dot_max"_a, "q_ddot_max"_a = py::none(), "q_range"_a = py::none())
+      .def(py::init([](ffplan_py::ArrayLike tau_max, ffplan_py::ArrayLike q_dot_max, ffplan_py::OptArrayLike q_ddot_max,
+                       ffplan_py::OptRanges q_range) { return make_limits(tau_max, q_dot_max, q_ddot_max, q_range); }),
+           "tau_max"_a, "q_dot_max"_a, "q_ddot_max"_a = py::none(), "q_range"_a = py::none(),
+           "Bounds on the two joints, checked on construction.\n"
+           "\n"
+           "Parameters\n"
+           "----------\n"
+           "tau_max : array_like, shape (2,)\n"
+           "    Torque bounds |tau_j| <= tau_max[j], N m; finite and > 0.\n"
+           "q_dot_max : array_like, shape (2,)\n"
+           "    Joint-rate bounds |q_dot_j| <= q_dot_max[j], rad/s; finite and > 0.\n"
+           "q_ddot_max : array_like, shape (2,), optional\n"
+           "    Joint-acceleration bounds, rad/s^2 (inf: no bound for that joint; None: none).\n"
+           "q_range : tuple of (float, float), optional\n"
+           "    ((lo1, hi1), (lo2, hi2)): lo_j <= q_j <= hi_j, rad (a None entry or +-inf: no bound; None: none).\n"
+           "\n"
+           "Raises\n"
+           "------\n"
+           "FfplanError\n"
+           "    LimitsInvalid, naming the field and value.")
       .def_property_readonly("tau_max", [](const LimitsD& L) { return py::make_tuple(L.tau_max(0), L.tau_max(1)); },
                              "torque bounds of joints 1 and 2, N m")
       .def_property_readonly("q_dot_max", [](const LimitsD& L) { return py::make_tuple(L.q_dot_max(0), L.q_dot_max(1)); },
@@ -405,11 +425,30 @@ void bind_limits(py::module_& m) {
         return "MinimumDuration(T=" + fmt(d.T, "%.9g") + ", active=" + active_repr(d.active) + ")"; });
 
   m.def("minimum_duration", &minimum_duration_any, "plan"_a, "limits"_a,
-        "The shortest duration T for which the plan's path with the quintic law of Eq. 17a respects every bound of\n"
-        "`limits`, in closed form from the scaling laws (rates ~ 1/T, accelerations and Eq. 1 torques ~ 1/T^2) and\n"
-        "the plan's peaks (2001 samples, each peak refined by golden section). Joint ranges are a property of the\n"
-        "path and are checked first (PlanningError JointRangeViolated with the joint, time and value). Returns a\n"
-        "MinimumDuration (T, active bound, the re-timed Plan, usage).");
+        "The shortest duration T of the quintic law (Eq. 17a) on the plan's path within every bound of limits.\n"
+        "\n"
+        "In closed form from the scaling laws (rates ~ 1/T, accelerations and Eq. 1 torques ~ 1/T^2) and the\n"
+        "plan's peaks (2001 samples, each peak refined by golden section). Joint ranges are a property of the\n"
+        "path and are checked first.\n"
+        "\n"
+        "Parameters\n"
+        "----------\n"
+        "plan : Plan\n"
+        "    The planned path (CM mount).\n"
+        "limits : Limits\n"
+        "    The actuator limits.\n"
+        "\n"
+        "Returns\n"
+        "-------\n"
+        "MinimumDuration\n"
+        "    T, the active bound, the re-timed Plan and the usage of every bound.\n"
+        "\n"
+        "Raises\n"
+        "------\n"
+        "PlanningError\n"
+        "    JointRangeViolated (with the joint, time and value) when the path leaves a joint range.\n"
+        "TypeError\n"
+        "    When plan is not a Plan.");
 
 
   py::class_<RetimedPy>(m, "RetimedPlan",
@@ -471,19 +510,47 @@ void bind_limits(py::module_& m) {
              return ffplan_py::simulation_py(ffplan_py::value_or_interrupt(r));
            }, "true_params"_a, "rtol"_a, "atol"_a, "n_out"_a, "full_model"_a, "max_steps"_a, "theta_start"_a,
            "simulate() for a RetimedPlan (the core's template)")
-      .def("time_at", [](const RetimedPy& R, py::object s) {
+      .def("time_at", [](const RetimedPy& R, ffplan_py::ArrayLike s) {
              return map_values(s, "s", [&](double x) { return ffplan::time_at(R.r->law, x); }); }, "s"_a,
-           "the time at which the law reaches path parameter s in [0, 1] (scalar or (N,))")
-      .def("law", [](const RetimedPy& R, py::object t) {
+           "The time at which the law reaches the path parameter s.\n"
+           "\n"
+           "Parameters\n"
+           "----------\n"
+           "s : float or array_like, shape (N,)\n"
+           "    Path parameter in [0, 1].\n"
+           "\n"
+           "Returns\n"
+           "-------\n"
+           "float or numpy.ndarray, shape (N,)\n"
+           "    Times, s.")
+      .def("law", [](const RetimedPy& R, ffplan_py::ArrayLike t) {
              auto f = [&](int k) { return map_values(t, "t", [&](double x) {
                const auto p = ffplan::law_at(R.r->law, x);
                return k == 0 ? p.s : (k == 1 ? p.s_t : p.s_tt); }); };
              return py::make_tuple(f(0), f(1), f(2)); }, "t"_a,
-           "(s, ds/dt, d2s/dt2) of the time law at times t (scalar or (N,))")
+           "The time law (s, ds/dt, d2s/dt2) at times t.\n"
+           "\n"
+           "Parameters\n"
+           "----------\n"
+           "t : float or array_like, shape (N,)\n"
+           "    Times, s.\n"
+           "\n"
+           "Returns\n"
+           "-------\n"
+           "tuple\n"
+           "    (s, ds/dt, d2s/dt2): floats, or (N,) arrays.")
       .def("sample", &sample_retimed, "t"_a,
-           "The state at times t (s; scalar or (N,) array; clamped to [0, T]): the path at s(t) with the chain rule,\n"
-           "torques by Eq. 1. The fields of Plan.sample (t, theta, theta_dot, theta_ddot, q, q_dot, q_ddot, tau, u,\n"
-           "v, w, h).")
+           "The state at times t: the path at s(t) with the chain rule, torques by Eq. 1.\n"
+           "\n"
+           "Parameters\n"
+           "----------\n"
+           "t : float or array_like, shape (N,)\n"
+           "    Times, s; clamped to [0, T].\n"
+           "\n"
+           "Returns\n"
+           "-------\n"
+           "Trajectory\n"
+           "    The fields of Plan.sample (t, theta, theta_dot, theta_ddot, q, q_dot, q_ddot, tau, u, v, w, h).")
       .def("__repr__", &retimed_repr)
       .def(py::pickle(
           [](const RetimedPy& R) {
@@ -497,13 +564,36 @@ void bind_limits(py::module_& m) {
 
   m.def("retime", &retime_any, "plan"_a, "limits"_a, "method"_a = "time_optimal", "n_knots"_a = ffplan::kMaxToppKnots,
         "window"_a = py::none(),
-        "The same geometric path with a new time law under `limits` (the final attitude does not change: the\n"
-        "momentum constraint of Eq. 4 does not involve time). method='time_optimal': the fastest rest-to-rest law\n"
-        "by the reachability analysis of TOPP-RA on n_knots (2..1001) knots placed by the rate-limited traversal\n"
-        "time; torques of Eq. 1 and accelerations are bang-bang. method='smooth': that law averaged over `window`\n"
-        "s (None: 5 % of its duration) and rescaled: continuous torques, bounded jerk, a little slower.\n"
-        "method='quintic': the minimum-duration quintic of Eq. 17a (as minimum_duration()). Returns a RetimedPlan.\n"
-        "Raises PlanningError (JointRangeViolated: the path leaves a joint range, with the joint, time and value;\n"
-        "RetimingStalled) or ValueError for bad arguments.");
+        "The same geometric path with a new time law within limits.\n"
+        "\n"
+        "The final attitude does not change: the momentum constraint of Eq. 4 does not involve time.\n"
+        "\n"
+        "Parameters\n"
+        "----------\n"
+        "plan : Plan\n"
+        "    The planned path (CM mount).\n"
+        "limits : Limits\n"
+        "    The actuator limits.\n"
+        "method : {'time_optimal', 'smooth', 'quintic'}, default 'time_optimal'\n"
+        "    'time_optimal': the fastest rest-to-rest law by the reachability analysis of TOPP-RA on n_knots knots\n"
+        "    placed by the rate-limited traversal time; torques of Eq. 1 and accelerations are bang-bang.\n"
+        "    'smooth': that law averaged over window s and rescaled: continuous torques, bounded jerk, a little\n"
+        "    slower. 'quintic': the minimum-duration quintic of Eq. 17a (as minimum_duration()).\n"
+        "n_knots : int, default 1001\n"
+        "    Knots of the TOPP-RA grid, 2 to 1001.\n"
+        "window : float, optional\n"
+        "    method='smooth': the averaging window, s (None: 5 % of the time-optimal duration).\n"
+        "\n"
+        "Returns\n"
+        "-------\n"
+        "RetimedPlan\n"
+        "    The path with the new law.\n"
+        "\n"
+        "Raises\n"
+        "------\n"
+        "PlanningError\n"
+        "    JointRangeViolated (the path leaves a joint range, with the joint, time and value), RetimingStalled.\n"
+        "ValueError\n"
+        "    For bad arguments (method, n_knots, window).");
 
 }

@@ -35,8 +35,8 @@ int max_segments_arg(py::handle obj) {
   return static_cast<int>(n);
 }
 
-py::object plan_maneuver_py(const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object q_range_obj,
-                            py::object max_segments_obj, py::object T_obj, bool wrap) {
+ManeuverResult plan_maneuver_py(const Params& p, ArrayLike theta_in_obj, ArrayLike theta_fin_obj, OptRanges q_range_obj,
+                            Int max_segments_obj, OptFloat T_obj, bool wrap) {
   ffplan::ManeuverRequest<double> rq;
   rq.theta_in = vec3_arg(theta_in_obj, "theta_in");
   rq.theta_fin = vec3_arg(theta_fin_obj, "theta_fin");
@@ -110,8 +110,17 @@ void bind_maneuver(py::module_& m) {
                              "smallest min(1 - |h|) over the segments (Eq. 27)")
       .def_property_readonly("params", [](const ManeuverD& mv) { return mv.params; }, "the SystemParams planned for")
       .def("sample", &sample_plan<ManeuverD>, "t"_a,
-           "The state at times t (s; scalar or (N,) array; clamped to [0, T]), fields as Plan.sample: each segment's\n"
-           "analytic state (Eq. 26, torques by Eq. 1). Returns a Trajectory.")
+           "The state at times t, fields as Plan.sample: each segment's analytic state (Eq. 26, torques by Eq. 1).\n"
+           "\n"
+           "Parameters\n"
+           "----------\n"
+           "t : float or array_like, shape (N,)\n"
+           "    Times, s; clamped to [0, T].\n"
+           "\n"
+           "Returns\n"
+           "-------\n"
+           "Trajectory\n"
+           "    Arrays with a leading N axis (dropped for a scalar t).")
       .def("__len__", [](const ManeuverD& mv) { return mv.n; })
       .def("_verify_with", [](const ManeuverD& mv, double rtol, double atol, int n_check, long max_steps) {
              ffplan::Result<ffplan::AttitudeCheck> r;
@@ -156,23 +165,45 @@ void bind_maneuver(py::module_& m) {
 
   m.def("plan_maneuver", &plan_maneuver_py, "params"_a, "theta_in"_a, "theta_fin"_a, py::kw_only(),
         "q_range"_a = py::none(), "max_segments"_a = 4, "T"_a = py::none(), "wrap"_a = true,
-        "Plans a maneuver of the fewest rest-to-rest segments (CM mount, r0 = 0) from theta_in to theta_fin\n"
-        "(absolute angles, rad): any final attitude, with the joints ending exactly at the goal's q, within the\n"
-        "joint ranges. Each segment is the paper's quartic (Eqs. 28-31) with b4 chosen by maximum margin inside\n"
-        "the band of h allowed by the q2 range. Per segment the attitude change lies in an interval that does\n"
-        "not depend on the attitude at its start (Eq. 25a with du + v dw = 0, Eq. 7), so the intervals of chained\n"
-        "segments add; waypoints are searched on a grid (two h levels, q1 over its range) by dynamic programming,\n"
-        "then refined towards short joint travel. Among maneuvers with the fewest segments, larger margin and then\n"
-        "shorter joint travel are preferred.\n"
-        "q_range: None, or ((q1_lo, q1_hi), (q2_lo, q2_hi)) in rad (+-inf for no bound); q2 is held exactly (a\n"
-        "range of h), q1 = theta1 - theta0 is checked densely on the plans.\n"
-        "max_segments: 1 to 8. T: None gives each segment a duration in proportion to its joint travel at the\n"
-        "paper's example pace (10 s for |dq1| + |dq2| = 80 deg); a float is the total, split in proportion.\n"
-        "wrap: the goal's attitude counts modulo 2 pi (theta_fin + 2 pi k (1, 1, 1), the k needing fewest\n"
-        "segments); False asks for the exact theta_fin.\n"
-        "Returns a Maneuver. Raises PlanningError: SegmentBudget (no maneuver within max_segments; the message\n"
-        "gives the lower bound), GoalOutsideJointRange, DifferentBranches (start and goal on different branches\n"
-        "of the inverse, Eq. 26c), JointRangeViolated, MethodInvalid (r0 > 0), and the input errors of plan().");
+        "Plans a maneuver of the fewest rest-to-rest segments (CM mount, r0 = 0) from theta_in to theta_fin.\n"
+        "\n"
+        "Any final attitude, with the joints ending exactly at the goal's q, within the joint ranges. Each segment\n"
+        "is the paper's quartic (Eqs. 28-31) with b4 chosen by maximum margin inside the band of h allowed by the\n"
+        "q2 range. Per segment the attitude change lies in an interval that does not depend on the attitude at\n"
+        "its start (Eq. 25a with du + v dw = 0, Eq. 7), so the intervals of chained segments add; waypoints are\n"
+        "searched on a grid (two h levels, q1 over its range) by dynamic programming, then refined towards short\n"
+        "joint travel. Among maneuvers with the fewest segments, larger margin and then shorter joint travel are\n"
+        "preferred.\n"
+        "\n"
+        "Parameters\n"
+        "----------\n"
+        "params : SystemParams\n"
+        "    The robot (r0 = 0).\n"
+        "theta_in, theta_fin : array_like, shape (3,)\n"
+        "    Start and goal absolute angles, rad.\n"
+        "q_range : tuple of (float, float), optional\n"
+        "    ((q1_lo, q1_hi), (q2_lo, q2_hi)), rad (+-inf for no bound); q2 is held exactly (a range of h),\n"
+        "    q1 = theta1 - theta0 is checked densely on the plans. None: no ranges.\n"
+        "max_segments : int, default 4\n"
+        "    1 to 8.\n"
+        "T : float, optional\n"
+        "    The total duration, s, split in proportion to the joint travel. None gives each segment a duration in\n"
+        "    proportion to its joint travel at the paper's example pace (10 s for |dq1| + |dq2| = 80 deg).\n"
+        "wrap : bool, default True\n"
+        "    The goal's attitude counts modulo 2 pi (theta_fin + 2 pi k (1, 1, 1), the k needing fewest segments);\n"
+        "    False asks for the exact theta_fin.\n"
+        "\n"
+        "Returns\n"
+        "-------\n"
+        "Maneuver\n"
+        "    The segments, their plans and waypoints.\n"
+        "\n"
+        "Raises\n"
+        "------\n"
+        "PlanningError\n"
+        "    SegmentBudget (no maneuver within max_segments; the message gives the lower bound),\n"
+        "    GoalOutsideJointRange, DifferentBranches (start and goal on different branches of the inverse,\n"
+        "    Eq. 26c), JointRangeViolated, MethodInvalid (r0 > 0), and the input errors of plan().");
 }
 
 }  // namespace ffplan_py

@@ -39,9 +39,9 @@ std::string refusal_message(const ffplan::Status& st, const ffplan::PlanReport<d
 }
 
 // plan(): arguments to a PlanRequest, then the core's front door (plan_request.hpp) decides everything.
-py::object plan_front_door(const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object T_obj,
-                           py::object b4_obj, py::object degree_obj, py::object shape_obj, py::object method_obj,
-                           double min_margin, py::object limits_obj) {
+PlanResult plan_front_door(const Params& p, ArrayLike theta_in_obj, ArrayLike theta_fin_obj, OptFloat T_obj,
+                           OptFloat b4_obj, Int degree_obj, OptArrayLike shape_obj, MethodName method_obj,
+                           double min_margin, OptLimits limits_obj) {
   ffplan::PlanRequest<double> rq;
   rq.method = method_arg(method_obj);
   rq.theta_in = vec3_arg(theta_in_obj, "theta_in");
@@ -253,11 +253,42 @@ void bind_general_plan(py::module_& m) {
       .def("peaks", [](const GP& g, int n_samples) {
              if (n_samples < 2) throw py::value_error("n_samples must be >= 2; got " + std::to_string(n_samples));
              return value_or_raise(ffplan::peaks_general(g.pl, n_samples)); },
-           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T].")
-      .def("sample", [](const GP& g, py::object t) { return sample_plan(g.pl, t); }, "t"_a,
-           "The state at times t (s; scalar or (N,) array; clamped to [0, T]): angles, rates, accelerations (analytic:\n"
-           "Newton on (u, Re Z, Im Z) and the exact rate equations; numeric: the joint polynomials and Eq. 3), torques\n"
-           "(Eq. 1), u, v, w = arg Z and h = (v - v_mid) / v_half. Returns a Trajectory.")
+           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over uniform samples of the plan.\n"
+        "\n"
+        "Parameters\n"
+        "----------\n"
+        "n_samples : int, default 2001\n"
+        "    Number of uniform times on [0, T]; >= 2.\n"
+        "\n"
+        "Returns\n"
+        "-------\n"
+        "Peaks\n"
+        "    The peak magnitudes.\n"
+        "\n"
+        "Raises\n"
+        "------\n"
+        "ValueError\n"
+        "    When n_samples < 2.")
+      .def("sample", [](const GP& g, ArrayLike t) { return sample_plan(g.pl, t); }, "t"_a,
+           "The state at times t: angles, rates, accelerations, torques and the transformed coordinates.\n"
+           "\n"
+           "analytic: Newton on (u, Re Z, Im Z) and the exact rate equations; numeric: the joint polynomials and\n"
+           "Eq. 3. Torques by Eq. 1; u, v, w = arg Z and h = (v - v_mid) / v_half.\n"
+           "\n"
+           "Parameters\n"
+           "----------\n"
+           "t : float or array_like, shape (N,)\n"
+           "    Times, s; clamped to [0, T].\n"
+           "\n"
+           "Returns\n"
+           "-------\n"
+           "Trajectory\n"
+           "    Arrays with a leading N axis (dropped for a scalar t).\n"
+           "\n"
+           "Raises\n"
+           "------\n"
+           "ValueError\n"
+           "    When t is not a finite scalar or 1-d array.")
       .def_property_readonly("low_margin", [](const GP& g) {
              return g.analytic() && g.pl.margin() < ffplan::kLowMarginWarning; },
            "analytic: True when margin < 1e-3 (v close to the annulus edge: large rates and torques)")
@@ -325,8 +356,18 @@ void bind_planner(py::module_& m) {
       .def_readonly("h", &Trajectory::h,
                     "h = cos(theta1 - theta2) (Eq. 31; Plan) or (v - v_mid) / v_half over the annulus (GeneralPlan) (N,)")
       .def_static("keys", []() { return std::vector<std::string>(Trajectory::keys().begin(), Trajectory::keys().end()); },
-                  "the field names, in order")
-      .def("as_dict", &Trajectory::as_dict, "the fields as a dict of numpy arrays")
+                  "The field names, in order.\n"
+                  "\n"
+                  "Returns\n"
+                  "-------\n"
+                  "list of str\n"
+                  "    t, theta, theta_dot, theta_ddot, q, q_dot, q_ddot, tau, u, v, w, h.")
+      .def("as_dict", &Trajectory::as_dict, "The fields as a dict.\n"
+        "\n"
+        "Returns\n"
+        "-------\n"
+        "dict of str to numpy.ndarray\n"
+        "    One entry per key of keys().")
       .def("__getitem__", &Trajectory::get, "key"_a)
       .def("__contains__",
            [](const Trajectory&, const std::string& key) {
@@ -389,11 +430,41 @@ void bind_planner(py::module_& m) {
       .def("peaks", [](const PlanD& p, int n_samples) {
              if (n_samples < 2) throw py::value_error("n_samples must be >= 2; got " + std::to_string(n_samples));
              return ffplan::peaks(p, n_samples); },
-           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T].")
+           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over uniform samples of the plan.\n"
+        "\n"
+        "Parameters\n"
+        "----------\n"
+        "n_samples : int, default 2001\n"
+        "    Number of uniform times on [0, T]; >= 2.\n"
+        "\n"
+        "Returns\n"
+        "-------\n"
+        "Peaks\n"
+        "    The peak magnitudes.\n"
+        "\n"
+        "Raises\n"
+        "------\n"
+        "ValueError\n"
+        "    When n_samples < 2.")
       .def("sample", &sample_plan<PlanD>, "t"_a,
-           "The analytic state at times t (s; scalar or (N,) array; clamped to [0, T]): angles, rates and\n"
-           "accelerations (Eq. 26 with the chain rule through Eqs. 17a and 28), torques (Eq. 1), u, v, w, h.\n"
-           "Returns a Trajectory.")
+           "The analytic state at times t: angles, rates, accelerations, torques and u, v, w, h.\n"
+           "\n"
+           "Angles, rates and accelerations by Eq. 26 with the chain rule through Eqs. 17a and 28; torques by Eq. 1.\n"
+           "\n"
+           "Parameters\n"
+           "----------\n"
+           "t : float or array_like, shape (N,)\n"
+           "    Times, s; clamped to [0, T].\n"
+           "\n"
+           "Returns\n"
+           "-------\n"
+           "Trajectory\n"
+           "    Arrays with a leading N axis (dropped for a scalar t).\n"
+           "\n"
+           "Raises\n"
+           "------\n"
+           "ValueError\n"
+           "    When t is not a finite scalar or 1-d array.")
       .def_property_readonly("low_margin", [](const PlanD& p) { return p.margin() < ffplan::kLowMarginWarning; },
                              "True when margin < 1e-3: the arm passes close to stretched or folded, where rates and\n"
                              "torques grow like 1/sqrt(margin); plan(..., min_margin=...) refuses such plans")
@@ -417,41 +488,68 @@ void bind_planner(py::module_& m) {
   m.def("plan", &plan_front_door, "params"_a, "theta_in"_a, "theta_fin"_a, "T"_a,
         py::arg_v("b4", py::reinterpret_borrow<py::object>(g_b4_default), "1.0"), "degree"_a = 4,
         "shape"_a = py::none(), "method"_a = "auto", py::kw_only(), "min_margin"_a = 0.0, "limits"_a = py::none(),
-        "Plans the rest-to-rest maneuver from theta_in to theta_fin (absolute angles, rad) in T seconds.\n"
+        "Plans the rest-to-rest maneuver from theta_in to theta_fin (absolute angles) in T seconds.\n"
         "\n"
         "r0 = 0 (arm on the spacecraft CM; method 'auto' or 'analytic'): the polynomial u(w) of Eq. 28 (free\n"
         "coefficient b4) with the transform of Eq. 25; feasibility |h(w)| < 1 on the whole path (Eq. 27) is decided\n"
         "exactly (Eqs. 31-33). Returns a Plan.\n"
-        "degree: of u(w), 4 (the paper's quartic) to 11; degree - 3 free coefficients, the first being b4.\n"
-        "b4=None: choose the free coefficients by maximum margin: for degree 4 the b4 maximising min_w (1 - |h(w)|);\n"
-        "for degree > 4 the largest weighted band |h| <= 1 - (1 - t) 4 s (1 - s) (s = (w - w_in) / (w_fin - w_in)),\n"
-        "which the fixed end values never limit, so plan.margin may then be below the quartic's best.\n"
-        "shape: all degree - 3 free coefficients (shape[0] is b4; the rest multiply (w - w_mid)^k bumps);\n"
-        "with b4 given, degree > 4 and no shape, the coefficients are (b4, 0, ..., 0).\n"
         "\n"
         "r0 > 0 (any mount point): returns a GeneralPlan. method='analytic': the same scheme (Eqs. 17, 28-30) with\n"
         "the corrected Eq. 19 (u = sum e_k theta_k, v = |Z|^2, w = arg Z): v(w) inside the annulus is exact, the\n"
-        "joint path comes from Newton continuation with fold and sheet checks. degree and shape as above; b4=None\n"
-        "(degree 4 only) takes the b4 of maximum margin min (1 - |h|), h = (v - v_mid) / v_half, inside the\n"
-        "fold-checked interval of b4_interval() (h is affine in b4, so the margin is concave and its maximiser is\n"
-        "exact), at least 5 % of the interval's width from its ends, which are fold crossings; not simply the\n"
-        "interval's midpoint, which can sit close to the annulus edge when the interval is lopsided (the midpoint is\n"
-        "used only if the sampled fold check refuses the best-margin b4). method='numeric': the joint path\n"
-        "q = quintic + Legendre shape terms with theta0(T) = theta0_fin by quadrature of Eq. 3 (any r0; takes no b4,\n"
-        "degree or shape). method='auto' (default): analytic first; when it refuses the goal (HOutOfRange,\n"
-        "SingularJacobian, GoalOnOtherSheet, Unreachable, ...) the numeric planner, and the plan says so\n"
-        "(plan.method == 'numeric', plan.fallback gives the analytic refusal).\n"
+        "joint path comes from Newton continuation with fold and sheet checks. b4=None (degree 4 only) takes the b4\n"
+        "of maximum margin min (1 - |h|), h = (v - v_mid) / v_half, inside the fold-checked interval of\n"
+        "b4_interval() (h is affine in b4, so the margin is concave and its maximiser is exact), at least 5 % of the\n"
+        "interval's width from its ends, which are fold crossings; not simply the interval's midpoint, which can sit\n"
+        "close to the annulus edge when the interval is lopsided (the midpoint is used only if the sampled fold\n"
+        "check refuses the best-margin b4). method='numeric': the joint path q = quintic + Legendre shape terms with\n"
+        "theta0(T) = theta0_fin by quadrature of Eq. 3 (any r0; takes no b4, degree or shape). method='auto': analytic\n"
+        "first; when it refuses the goal (HOutOfRange, SingularJacobian, GoalOnOtherSheet, Unreachable, ...) the\n"
+        "numeric planner, and the plan says so (plan.method == 'numeric', plan.fallback gives the analytic refusal).\n"
         "\n"
-        "T=None with limits=ffplan.Limits(...): the shortest quintic timing of the same path within the limits\n"
-        "(closed form from the scaling laws; ffplan.minimum_duration reports the active bound); with T given,\n"
-        "limits are checked (PlanningError when T is too short or the path leaves a joint range).\n"
-        "min_margin: refuse (PlanningError MarginTooSmall) a plan whose margin min(1 - |h|) is below it; plans with a\n"
-        "margin below 1e-3 carry plan.low_margin = True (rates and torques grow like 1/sqrt(margin)).\n"
         "Every plan ends at theta_fin within 1e-9 rad (checked by the core; GoalMissed otherwise).\n"
         "\n"
-        "Raises PlanningError (a ValueError; .code is an ErrorCode, the message the core's) when the goal cannot be\n"
-        "planned (HOutOfRange for the given coefficients, Unreachable when no coefficients exist, ...); ValueError\n"
-        "for bad arguments (including method not 'auto', 'analytic' or 'numeric').");
+        "Parameters\n"
+        "----------\n"
+        "params : SystemParams\n"
+        "    The robot.\n"
+        "theta_in, theta_fin : array_like, shape (3,)\n"
+        "    Start and goal absolute angles (theta0, theta1, theta2), rad.\n"
+        "T : float or None\n"
+        "    Duration, s, > 0. None (with limits): the shortest quintic timing of the same path within the limits\n"
+        "    (closed form from the scaling laws; ffplan.minimum_duration reports the active bound).\n"
+        "b4 : float or None, default 1.0\n"
+        "    The free coefficient of Eq. 28. None: choose the free coefficients by maximum margin: for degree 4 the\n"
+        "    b4 maximising min_w (1 - |h(w)|); for degree > 4 the largest weighted band\n"
+        "    |h| <= 1 - (1 - t) 4 s (1 - s) (s = (w - w_in) / (w_fin - w_in)), which the fixed end values never limit,\n"
+        "    so plan.margin may then be below the quartic's best. With b4 given, degree > 4 and no shape, the\n"
+        "    coefficients are (b4, 0, ..., 0).\n"
+        "degree : int, default 4\n"
+        "    Degree of u(w), 4 (the paper's quartic) to 11: degree - 3 free coefficients, the first being b4.\n"
+        "shape : array_like, shape (degree - 3,), optional\n"
+        "    All free coefficients (shape[0] is b4; the rest multiply (w - w_mid)^k bumps).\n"
+        "method : {'auto', 'analytic', 'numeric'}, default 'auto'\n"
+        "    Which planner (see above).\n"
+        "min_margin : float, default 0.0\n"
+        "    Refuse (PlanningError MarginTooSmall) a plan whose margin min(1 - |h|) is below it. Plans with a\n"
+        "    margin below 1e-3 carry plan.low_margin = True (rates and torques grow like 1/sqrt(margin)).\n"
+        "limits : Limits, optional\n"
+        "    Actuator limits: with T=None the shortest duration within them; with T given, T and the joint ranges\n"
+        "    are checked against them.\n"
+        "\n"
+        "Returns\n"
+        "-------\n"
+        "Plan or GeneralPlan\n"
+        "    A Plan for r0 = 0 (analytic), a GeneralPlan otherwise.\n"
+        "\n"
+        "Raises\n"
+        "------\n"
+        "PlanningError\n"
+        "    A ValueError; .code is an ErrorCode, the message the core's: when the goal cannot be planned\n"
+        "    (HOutOfRange for the given coefficients, Unreachable when no coefficients exist, MarginTooSmall,\n"
+        "    DurationInvalid when T is shorter than the limits allow, ...).\n"
+        "ValueError\n"
+        "    For bad arguments (shapes, non-finite values, method not 'auto', 'analytic' or 'numeric', b4 and\n"
+        "    shape disagreeing, T=None without limits).");
 }
 
 }  // namespace ffplan_py

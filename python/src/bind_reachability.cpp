@@ -42,7 +42,17 @@ void bind_reachability(py::module_& m) {
       .def_readonly("at_lo", &IntervalD::at_lo, "the ActiveConstraint at lo")
       .def_readonly("at_hi", &IntervalD::at_hi, "the ActiveConstraint at hi")
       .def("contains", [](const IntervalD& i, double x) { return i.contains(x); }, "x"_a,
-           "lo < x < hi")
+           "Whether x lies in the open interval: lo < x < hi.\n"
+           "\n"
+           "Parameters\n"
+           "----------\n"
+           "x : float\n"
+           "    The value (b4, or theta0_fin in rad).\n"
+           "\n"
+           "Returns\n"
+           "-------\n"
+           "bool\n"
+           "    True when lo < x < hi.")
       .def(py::pickle(
           [](const IntervalD& i) { return py::make_tuple(i.empty, i.lo, i.hi, active_state(i.at_lo), active_state(i.at_hi)); },
           [](const py::tuple& t) {
@@ -140,7 +150,17 @@ void bind_reachability(py::module_& m) {
       .def_readonly("v_at_hi", &GB4D::v_at_hi, "the GeneralLimit at v_hi")
       .def_readonly("samples_ok", &GB4D::samples_ok, "how many of the sampled b4 of the v-domain interval passed")
       .def_readonly("samples", &GB4D::samples, "how many b4 of the v-domain interval were sampled")
-      .def("contains", [](const GB4D& i, double x) { return i.contains(x); }, "x"_a, "lo < x < hi")
+      .def("contains", [](const GB4D& i, double x) { return i.contains(x); }, "x"_a, "Whether x lies in the open interval: lo < x < hi.\n"
+        "\n"
+        "Parameters\n"
+        "----------\n"
+        "x : float\n"
+        "    The value of b4.\n"
+        "\n"
+        "Returns\n"
+        "-------\n"
+        "bool\n"
+        "    True when lo < x < hi.")
       .def("__repr__", [glim_repr](const GB4D& i) {
         return "GeneralB4Interval(lo=" + fmt(i.lo, "%.10g") + ", hi=" + fmt(i.hi, "%.10g") + ", at_lo=" + glim_repr(i.at_lo) +
                ", at_hi=" + glim_repr(i.at_hi) + ", v_lo=" + fmt(i.v_lo, "%.10g") + ", v_hi=" + fmt(i.v_hi, "%.10g") + ")";
@@ -197,7 +217,7 @@ void bind_reachability(py::module_& m) {
         const double x[4] = {a.alpha.alpha0, a.alpha.alpha1, a.alpha.alpha2, a.alpha.alpha3};
         return to_numpy(x, 4); }, "alpha0..alpha3 of Eq. 22, kg m^2")
       .def("__call__",
-           [](const AffineHD& a, py::object s_obj, double theta0_fin, double b4) -> py::object {
+           [](const AffineHD& a, ArrayLike s_obj, double theta0_fin, double b4) -> FloatOrArray {
              const Values s = as_values(s_obj, "s");
              check(ffplan::check_angles(Eigen::Matrix<double, 1, 1>(theta0_fin)));
              if (!std::isfinite(b4) || !(std::fabs(b4) <= 1e300))
@@ -221,33 +241,70 @@ void bind_reachability(py::module_& m) {
 
   m.def(
       "single_segment_bound",
-      [](const Params& p, py::object theta_in_obj, py::object t1_obj, py::object t2_obj) {
+      [](const Params& p, ArrayLike theta_in_obj, Float t1_obj, Float t2_obj) {
         const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
         const double t1 = scalar_arg(t1_obj, "theta1_fin"), t2 = scalar_arg(t2_obj, "theta2_fin");
         const IntervalD iv = value_or_raise(ffplan::single_segment_bound(p, th_in, t1, t2));
         return py::make_tuple(iv.lo, iv.hi);
       },
       "params"_a, "theta_in"_a, "theta1_fin"_a, "theta2_fin"_a,
-      "The physical limit (lo, hi) of theta0_fin (rad) for any single rest-to-rest segment along which w = theta1\n"
-      "moves monotonically from theta_in[1] to theta1_fin (CM mount), whatever the degree of u(w): u_fin - u_in =\n"
-      "-int v dw with |h| < 1 gives an open interval of width 4 alpha3 |w_fin - w_in| / alpha0. Raises FfplanError\n"
-      "(MountNotAtCM, JointDoesNotMove, ...).");
+      "The physical limit (lo, hi) of theta0_fin for any single monotone rest-to-rest segment (CM mount).\n"
+      "\n"
+      "Along the segment w = theta1 moves monotonically from theta_in[1] to theta1_fin, whatever the degree of\n"
+      "u(w): u_fin - u_in = -int v dw with |h| < 1 gives an open interval of width\n"
+      "4 alpha3 |w_fin - w_in| / alpha0.\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot (r0 = 0).\n"
+      "theta_in : array_like, shape (3,)\n"
+      "    Start absolute angles, rad.\n"
+      "theta1_fin, theta2_fin : float\n"
+      "    Final absolute joint angles, rad.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "tuple of float\n"
+      "    (lo, hi), rad.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "FfplanError\n"
+      "    MountNotAtCM, JointDoesNotMove, ...");
 
   m.def(
       "affine_h",
-      [](const Params& p, py::object theta_in_obj, py::object t1_obj, py::object t2_obj) {
+      [](const Params& p, ArrayLike theta_in_obj, Float t1_obj, Float t2_obj) {
         const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
         const double t1 = scalar_arg(t1_obj, "theta1_fin"), t2 = scalar_arg(t2_obj, "theta2_fin");
         return value_or_raise(ffplan::affine_h(p, th_in, t1, t2));  // Eqs. 25, 30, 31
       },
       "params"_a, "theta_in"_a, "theta1_fin"_a, "theta2_fin"_a,
-      "h(s) of Eq. 31 as an affine function of theta0_fin and b4 (Eq. 30 solved for the quartic of Eq. 28),\n"
-      "for start angles theta_in (rad) and final joint angles theta1_fin, theta2_fin (rad). Returns an AffineH.\n"
-      "Raises FfplanError for the planner's input errors (MountNotAtCM, JointDoesNotMove, ...).");
+      "h(s) of Eq. 31 as an affine function of theta0_fin and b4 (Eq. 30 solved for the quartic of Eq. 28).\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot (r0 = 0).\n"
+      "theta_in : array_like, shape (3,)\n"
+      "    Start absolute angles, rad.\n"
+      "theta1_fin, theta2_fin : float\n"
+      "    Final absolute joint angles, rad.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "AffineH\n"
+      "    h(s) = h0 + hx (theta0_fin - x_ref) + hb b4; call it as h(s, theta0_fin, b4).\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "FfplanError\n"
+      "    The planner's input errors (MountNotAtCM, JointDoesNotMove, ...).");
 
   m.def(
       "b4_interval",
-      [](const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object bounds_obj) -> py::object {
+      [](const Params& p, ArrayLike theta_in_obj, ArrayLike theta_fin_obj, OptPairLike bounds_obj) -> B4Result {
         const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
         const V3 th_fin = vec3_arg(theta_fin_obj, "theta_fin");
         const BoundsD b = bounds_arg(bounds_obj);
@@ -267,18 +324,36 @@ void bind_reachability(py::module_& m) {
       },
       "params"_a, "theta_in"_a, "theta_fin"_a, "b4_bounds"_a = py::none(),
       "The open interval of b4 for which the quartic u(w) of Eq. 28 gives a feasible plan of this goal.\n"
-      "b4_bounds: None (unbounded) or (lo, hi).\n"
+      "\n"
       "r0 = 0: |h(w)| < 1 on the whole path (Eq. 27, h of Eq. 31), decided exactly (h is affine in b4; the ends\n"
-      "are extremes of rational functions, from polynomial roots). Returns an Interval, or None when no b4 works.\n"
+      "are extremes of rational functions, from polynomial roots).\n"
       "r0 > 0: v(w) inside the annulus, exactly (v_lo, v_hi), and the fold / sheet checks of the joint path, by\n"
-      "planning at 33 b4 of that interval and bisecting the ends of the longest passing run (lo, hi). Returns a\n"
-      "GeneralB4Interval, or None when no sampled b4 passes (the v-domain interval must then be bounded: give\n"
-      "b4_bounds otherwise). Raises FfplanError (BoundsInvalid, MountNotAtCM, JointDoesNotMove, ...).");
+      "planning at 33 b4 of that interval and bisecting the ends of the longest passing run (lo, hi); the\n"
+      "v-domain interval must be bounded when no sampled b4 passes (give b4_bounds).\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "theta_in, theta_fin : array_like, shape (3,)\n"
+      "    Start and goal absolute angles, rad.\n"
+      "b4_bounds : tuple of float, optional\n"
+      "    (lo, hi) to search in; None: unbounded.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "Interval or GeneralB4Interval or None\n"
+      "    An Interval (r0 = 0) or a GeneralB4Interval (r0 > 0); None when no b4 works.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "FfplanError\n"
+      "    BoundsInvalid, MountNotAtCM, JointDoesNotMove, ...");
 
   m.def(
       "reachable_attitudes",
-      [](const Params& p, py::object theta_in_obj, py::object t1_obj, py::object t2_obj, py::object bounds_obj,
-         py::object degree_obj) -> py::object {
+      [](const Params& p, ArrayLike theta_in_obj, Float t1_obj, Float t2_obj, OptPairLike bounds_obj,
+         Int degree_obj) -> ReachResult {
         const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
         const double t1 = scalar_arg(t1_obj, "theta1_fin"), t2 = scalar_arg(t2_obj, "theta2_fin");
         const BoundsD b = bounds_arg(bounds_obj);
@@ -300,21 +375,44 @@ void bind_reachability(py::module_& m) {
       },
       "params"_a, "theta_in"_a, "theta1_fin"_a, "theta2_fin"_a, "b4_bounds"_a = py::make_tuple(-100.0, 100.0),
       "degree"_a = 4,
-      "The interval of final spacecraft attitudes theta0_fin (rad) reachable from theta_in (rad) with final\n"
-      "joint angles theta1_fin, theta2_fin (rad) by a plan with u(w) of the given degree (4: the paper's Eq. 28;\n"
-      "up to 11), |h(w)| < 1 on the whole path (Eq. 27, h of Eq. 31) and b4 within b4_bounds (default (-100, 100), the\n"
-      "scan range of Section IV; None: unbounded). Exact: for degree 4 by bisection on the concave width of the\n"
-      "b4 interval, for higher degrees by a semi-infinite LP (exchange method). Returns a Reachability (with\n"
-      "the active constraints at each end and the single-segment physical bound), or None when empty.\n"
-      "r0 > 0 (degree 4 only): the general-mount planner; the set need not be an interval. The v-domain condition\n"
-      "(v(w) in the annulus) is decided exactly at 384 theta0_fin spanning every |w_fin - w_in| <= pi, the fold /\n"
-      "sheet checks by planning at a few b4 of each v-slice; component ends by bisection. Returns a\n"
-      "GeneralReachability (both sets, the limit at every end), or None when no component passes the checks.\n"
-      "Raises FfplanError (BoundsInvalid, MountNotAtCM, JointDoesNotMove, SolverFailure, ...).");
+      "The interval of final spacecraft attitudes theta0_fin reachable from theta_in with the given final joints.\n"
+      "\n"
+      "A plan with u(w) of the given degree (4: the paper's Eq. 28; up to 11), |h(w)| < 1 on the whole path\n"
+      "(Eq. 27, h of Eq. 31) and b4 within b4_bounds. Exact: for degree 4 by bisection on the concave width of\n"
+      "the b4 interval, for higher degrees by a semi-infinite LP (exchange method).\n"
+      "r0 > 0 (degree 4 only): the general-mount planner; the set need not be an interval. The v-domain\n"
+      "condition (v(w) in the annulus) is decided exactly at 384 theta0_fin spanning every |w_fin - w_in| <= pi,\n"
+      "the fold / sheet checks by planning at a few b4 of each v-slice; component ends by bisection.\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "theta_in : array_like, shape (3,)\n"
+      "    Start absolute angles, rad.\n"
+      "theta1_fin, theta2_fin : float\n"
+      "    Final absolute joint angles, rad.\n"
+      "b4_bounds : tuple of float, optional\n"
+      "    (lo, hi) for b4; default (-100, 100), the scan range of Section IV; None: unbounded.\n"
+      "degree : int, default 4\n"
+      "    Degree of u(w), 4 to 11 (r0 > 0: 4 only).\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "Reachability or GeneralReachability or None\n"
+      "    A Reachability (r0 = 0: the active constraints at each end and the single-segment physical bound) or a\n"
+      "    GeneralReachability (r0 > 0: both sets, the limit at every end); None when empty.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "FfplanError\n"
+      "    BoundsInvalid, MountNotAtCM, JointDoesNotMove, SolverFailure, ...\n"
+      "ValueError\n"
+      "    degree > 4 with r0 > 0.");
 
   m.def(
       "max_margin_b4",
-      [](const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object bounds_obj) {
+      [](const Params& p, ArrayLike theta_in_obj, ArrayLike theta_fin_obj, OptPairLike bounds_obj) {
         const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
         const V3 th_fin = vec3_arg(theta_fin_obj, "theta_fin");
         const BoundsD b = bounds_arg(bounds_obj);
@@ -323,14 +421,31 @@ void bind_reachability(py::module_& m) {
         return py::make_tuple(r.value.b4, r.value.margin);
       },
       "params"_a, "theta_in"_a, "theta_fin"_a, "b4_bounds"_a = py::none(),
-      "The b4 of the quartic u(w) (Eq. 28) that maximises the margin min_w (1 - |h(w)|) (Eqs. 27, 31) for this\n"
-      "goal, within b4_bounds (None: unbounded). Returns (b4, margin). Raises PlanningError (Unreachable when\n"
-      "no b4 keeps |h| < 1; the planner's input errors otherwise).");
+      "The b4 of the quartic u(w) (Eq. 28) that maximises the margin min_w (1 - |h(w)|) (Eqs. 27, 31).\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "theta_in, theta_fin : array_like, shape (3,)\n"
+      "    Start and goal absolute angles, rad.\n"
+      "b4_bounds : tuple of float, optional\n"
+      "    (lo, hi) for b4; None: unbounded.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "tuple of float\n"
+      "    (b4, margin).\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "PlanningError\n"
+      "    Unreachable when no b4 keeps |h| < 1; the planner's input errors otherwise.");
 
   m.def(
       "max_margin_shape",
-      [](const Params& p, py::object theta_in_obj, py::object theta_fin_obj, py::object degree_obj,
-         py::object bounds_obj) {
+      [](const Params& p, ArrayLike theta_in_obj, ArrayLike theta_fin_obj, Int degree_obj,
+         OptPairLike bounds_obj) {
         const V3 th_in = vec3_arg(theta_in_obj, "theta_in");
         const V3 th_fin = vec3_arg(theta_fin_obj, "theta_fin");
         const int degree = degree_arg(degree_obj);
@@ -344,10 +459,34 @@ void bind_reachability(py::module_& m) {
         return py::make_tuple(to_numpy(r.value.e, r.value.n_shape), r.value.margin);
       },
       "params"_a, "theta_in"_a, "theta_fin"_a, "degree"_a = 5, "b4_bounds"_a = py::none(),
-      "The degree - 3 free coefficients of u(w) (Eq. 28 raised to the given degree, 4..11; shape[0] is b4) that\n"
-      "maximise the margin (Eqs. 27, 31), b4 within b4_bounds: for degree 4 min_w (1 - |h(w)|); above, the weighted\n"
-      "band |h| <= 1 - (1 - t) 4 s (1 - s) of an exchange-method LP. Returns (shape, margin) with the plain margin\n"
-      "min_w (1 - |h(w)|) of that shape; pass shape to plan(..., degree=degree, shape=shape). Raises PlanningError (Unreachable, SolverFailure, ...).");
+      "The degree - 3 free coefficients of u(w) that maximise the margin (Eqs. 27, 31).\n"
+      "\n"
+      "Eq. 28 raised to the given degree (shape[0] is b4): for degree 4 the margin min_w (1 - |h(w)|); above, the\n"
+      "weighted band |h| <= 1 - (1 - t) 4 s (1 - s) of an exchange-method LP. Pass shape to\n"
+      "plan(..., degree=degree, shape=shape).\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The robot.\n"
+      "theta_in, theta_fin : array_like, shape (3,)\n"
+      "    Start and goal absolute angles, rad.\n"
+      "degree : int, default 5\n"
+      "    Degree of u(w), 4 to 11.\n"
+      "b4_bounds : tuple of float, optional\n"
+      "    (lo, hi) for b4; None: unbounded.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "shape : numpy.ndarray, shape (degree - 3,)\n"
+      "    The coefficients.\n"
+      "margin : float\n"
+      "    The plain margin min_w (1 - |h(w)|) of that shape.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "PlanningError\n"
+      "    Unreachable, SolverFailure, ...");
 }
 
 }  // namespace ffplan_py

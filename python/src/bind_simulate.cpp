@@ -59,8 +59,8 @@ void bind_simulate(py::module_& m) {
 
   m.def(
       "simulate",
-      [](const Params& p, py::object plan_obj, py::object true_obj, double rtol, double atol, int n_out, bool full_model,
-         long max_steps, py::object start_obj) {
+      [](const Params& p, PlanLike plan_obj, OptParams true_obj, double rtol, double atol, int n_out, bool full_model,
+         long max_steps, OptArrayLike start_obj) {
         const bool is_cm_plan = py::isinstance<PlanD>(plan_obj);
         if (!is_cm_plan && !py::isinstance<GeneralPlanPy>(plan_obj)) {
           if (!py::hasattr(plan_obj, "_simulate_with")) throw py::type_error(plan_type_message(plan_obj));
@@ -94,15 +94,43 @@ void bind_simulate(py::module_& m) {
       },
       "params"_a, "plan"_a, "true_params"_a = py::none(), "rtol"_a = 1e-10, "atol"_a = 1e-12, "n_out"_a = 501,
       "full_model"_a = true, "max_steps"_a = 500000, py::kw_only(), "theta_start"_a = py::none(),
-      "Forward simulation: applies the plan's feed-forward joint torques (Eq. 1, computed with params =\n"
-      "plan.params) from rest at theta_in (or at theta_start: absolute angles, rad, for initial-state errors) to\n"
-      "the system true_params (None: params; differ for sensitivity studies) and integrates with SUNDIALS CVODE\n"
-      "the reduced dynamics H(q) q_ddot + C q_dot = tau (Eq. 1, App. A) with theta0 from zero momentum (Eq. 3),\n"
-      "and, if full_model, the full three-body equations of motion written from the bodies' positions. n_out\n"
-      "uniform output times on [0, T] (2..1e6); max_steps bounds each model's whole integration; Ctrl-C\n"
-      "interrupts. plan: a Plan or a GeneralPlan (any mount point). Returns a Simulation.\n"
-      "Raises FfplanError (ParamsMismatch when params is not plan.params, ToleranceInvalid, OptionInvalid,\n"
-      "WorkLimit, SolverFailure) or TypeError (plan of another type).");
+      "Forward simulation of the plan's feed-forward joint torques (Eq. 1) with SUNDIALS CVODE.\n"
+      "\n"
+      "The torques (computed with params = plan.params) are applied from rest at theta_in (or at theta_start) to\n"
+      "the system true_params; CVODE integrates the reduced dynamics H(q) q_ddot + C q_dot = tau (Eq. 1, App. A)\n"
+      "with theta0 from zero momentum (Eq. 3) and, if full_model, the full three-body equations of motion\n"
+      "written from the bodies' positions. Ctrl-C interrupts.\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams\n"
+      "    The planning model; must be plan.params.\n"
+      "plan : Plan or GeneralPlan or Maneuver or RetimedPlan\n"
+      "    The plan whose torques are applied (any mount point).\n"
+      "true_params : SystemParams, optional\n"
+      "    The simulated system (None: params; differ for sensitivity studies).\n"
+      "rtol, atol : float, default 1e-10, 1e-12\n"
+      "    CVODE's relative and absolute tolerances.\n"
+      "n_out : int, default 501\n"
+      "    Uniform output times on [0, T], 2 to 1e6.\n"
+      "full_model : bool, default True\n"
+      "    Also integrate the full three-body equations of motion.\n"
+      "max_steps : int, default 500000\n"
+      "    Bound on each model's whole integration.\n"
+      "theta_start : array_like, shape (3,), optional\n"
+      "    Initial absolute angles, rad, for initial-state errors (None: plan.theta_in).\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "Simulation\n"
+      "    The simulated motion and its errors.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "FfplanError\n"
+      "    ParamsMismatch when params is not plan.params, ToleranceInvalid, OptionInvalid, WorkLimit, SolverFailure.\n"
+      "TypeError\n"
+      "    When plan is of another type.");
 }
 
 }  // namespace ffplan_py

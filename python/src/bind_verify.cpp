@@ -8,7 +8,7 @@ void bind_verify(py::module_& m) {
   py::class_<AC>(m, "AttitudeCheck",
                  "What CVODE found when integrating zero momentum (Eq. 3) along a plan's joint motion: against the\n"
                  "plan's own theta0(t) and against the requested goal.")
-      .def(py::init<>())
+      .def(py::init<>(), "An empty check (all zeros); verify_attitude() returns the real ones.")
       .def_readonly("max_error", &AC::max_error, "max |theta0(CVODE) - theta0(plan)| over the check times, rad")
       .def_readonly("final_error", &AC::final_error, "|theta0(CVODE) - theta0(plan)| at t = T, rad")
       .def_readonly("goal_error", &AC::goal_error, "|theta0(CVODE, T) - theta0_fin|: CVODE against the requested goal, rad")
@@ -55,18 +55,43 @@ void bind_verify(py::module_& m) {
     return value_or_interrupt(r);
   };
   const char* doc =
-      "Independent check of a plan's attitude: SUNDIALS CVODE integrates zero angular momentum in relative\n"
-      "coordinates (Eq. 3), theta0_dot = -((D1 + D2) q1_dot + D2 q2_dot) / D, along the plan's joint motion\n"
-      "(D > 0 for every configuration and mount point, so the check is regular everywhere), and compares with the\n"
-      "plan's theta0(t) (Eq. 26a; for a GeneralPlan its Newton or quadrature theta0) at n_check uniform times and\n"
-      "with the requested goal (goal_error, joint_goal_error). Call verify_attitude(plan) or\n"
-      "verify_attitude(params, plan) (plan: a Plan or a GeneralPlan); params, if given,\n"
-      "must be plan.params (a model mismatch is a question for simulate(true_params=...)). max_steps bounds the\n"
-      "whole integration; Ctrl-C interrupts it. Returns an AttitudeCheck; FfplanError (ParamsMismatch,\n"
-      "ToleranceInvalid, OptionInvalid, WorkLimit, SolverFailure).";
+      "Independent check of a plan's attitude by SUNDIALS CVODE on zero angular momentum (Eq. 3).\n"
+      "\n"
+      "CVODE integrates zero angular momentum in relative coordinates (Eq. 3),\n"
+      "theta0_dot = -((D1 + D2) q1_dot + D2 q2_dot) / D, along the plan's joint motion (D > 0 for every\n"
+      "configuration and mount point, so the check is regular everywhere), and compares with the plan's\n"
+      "theta0(t) (Eq. 26a; for a GeneralPlan its Newton or quadrature theta0) at n_check uniform times and with\n"
+      "the requested goal (goal_error, joint_goal_error). Call verify_attitude(plan) or\n"
+      "verify_attitude(params, plan). Ctrl-C interrupts the integration.\n"
+      "\n"
+      "Parameters\n"
+      "----------\n"
+      "params : SystemParams or Plan or GeneralPlan or Maneuver or RetimedPlan\n"
+      "    The planning model (then plan follows), or the plan itself (verify_attitude(plan)). A model mismatch\n"
+      "    is a question for simulate(true_params=...): params, if given, must be plan.params.\n"
+      "plan : Plan or GeneralPlan or Maneuver or RetimedPlan, optional\n"
+      "    The plan to check, when params is a SystemParams.\n"
+      "rtol, atol : float, default 1e-10, 1e-12\n"
+      "    CVODE's relative and absolute tolerances.\n"
+      "n_check : int, default 1001\n"
+      "    Uniform comparison times on [0, T].\n"
+      "max_steps : int, default 200000\n"
+      "    Bound on the whole integration.\n"
+      "\n"
+      "Returns\n"
+      "-------\n"
+      "AttitudeCheck\n"
+      "    The largest and final attitude errors, the goal errors and the solver's work.\n"
+      "\n"
+      "Raises\n"
+      "------\n"
+      "FfplanError\n"
+      "    ParamsMismatch, ToleranceInvalid, OptionInvalid, WorkLimit, SolverFailure.\n"
+      "TypeError\n"
+      "    When plan (or params) is of another type.";
   m.def(
       "verify_attitude",
-      [verify](py::object first, py::object plan_obj, double rtol, double atol, int n_check, long max_steps) {
+      [verify](ParamsOrPlanLike first, OptPlanLike plan_obj, double rtol, double atol, int n_check, long max_steps) {
         if (plan_obj.is_none()) return verify(nullptr, first, rtol, atol, n_check, max_steps);  // verify_attitude(plan)
         if (!py::isinstance<Params>(first))
           throw py::type_error("verify_attitude(plan) or verify_attitude(params, plan): params must be a SystemParams; got " +

@@ -24,6 +24,58 @@ using namespace pybind11::literals;
 
 namespace ffplan_py {
 
+// ---------------------------------------------------------------------------------------------
+// 0. typed handles (docs): arguments taken as py::object, because the helpers below convert them with one clear
+// error, accept any object exactly like py::object but show a real type in the runtime signature (help(),
+// Sphinx), e.g. `theta_in: numpy.typing.ArrayLike`, `limits: ffplan.Limits | None`. Keep _core.pyi alike.
+// ---------------------------------------------------------------------------------------------
+inline int accept_any(PyObject*) { return 1; }
+
+template <class Tag>
+class Typed : public py::object {
+  PYBIND11_OBJECT_DEFAULT(Typed, object, accept_any)
+};
+
+#define FFPLAN_PY_TYPED(Name, text) \
+  struct Name##Tag { static constexpr char name[] = text; }; \
+  using Name = Typed<Name##Tag>;
+FFPLAN_PY_TYPED(ArrayLike, "numpy.typing.ArrayLike")
+FFPLAN_PY_TYPED(OptArrayLike, "numpy.typing.ArrayLike | None")
+FFPLAN_PY_TYPED(Int, "int")
+FFPLAN_PY_TYPED(Float, "float")
+FFPLAN_PY_TYPED(OptFloat, "float | None")
+FFPLAN_PY_TYPED(OptInt, "int | None")
+FFPLAN_PY_TYPED(OptPairLike, "tuple[float, float] | None")
+FFPLAN_PY_TYPED(OptParams, "ffplan.SystemParams | None")
+FFPLAN_PY_TYPED(OptLimits, "ffplan.Limits | None")
+FFPLAN_PY_TYPED(OptRanges, "tuple[tuple[float, float], tuple[float, float]] | None")
+FFPLAN_PY_TYPED(PlanArg, "ffplan.Plan")
+FFPLAN_PY_TYPED(MethodName, "typing.Literal['auto', 'analytic', 'numeric']")
+FFPLAN_PY_TYPED(PlanLike, "ffplan.Plan | ffplan.GeneralPlan | ffplan.Maneuver | ffplan.RetimedPlan")
+FFPLAN_PY_TYPED(OptPlanLike, "ffplan.Plan | ffplan.GeneralPlan | ffplan.Maneuver | ffplan.RetimedPlan | None")
+FFPLAN_PY_TYPED(ParamsOrPlanLike, "ffplan.SystemParams | ffplan.Plan | ffplan.GeneralPlan | ffplan.Maneuver | ffplan.RetimedPlan")
+// return types
+FFPLAN_PY_TYPED(FloatOrArray, "float | numpy.typing.NDArray[numpy.float64]")
+FFPLAN_PY_TYPED(FloatArray, "numpy.typing.NDArray[numpy.float64]")
+FFPLAN_PY_TYPED(UvwResult, "tuple[float, float, float] | tuple[numpy.typing.NDArray[numpy.float64], "
+                           "numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]")
+FFPLAN_PY_TYPED(PlanResult, "ffplan.Plan | ffplan.GeneralPlan")
+FFPLAN_PY_TYPED(ManeuverResult, "ffplan.Maneuver")
+FFPLAN_PY_TYPED(B4Result, "ffplan.Interval | ffplan.GeneralB4Interval | None")
+FFPLAN_PY_TYPED(ReachResult, "ffplan.Reachability | ffplan.GeneralReachability | None")
+#undef FFPLAN_PY_TYPED
+
+}  // namespace ffplan_py
+
+namespace pybind11::detail {
+template <class Tag>
+struct handle_type_name<ffplan_py::Typed<Tag>> {
+  static constexpr auto name = const_name(Tag::name);
+};
+}  // namespace pybind11::detail
+
+namespace ffplan_py {
+
 using Params = ffplan::SystemParams<double>;
 using PlanD = ffplan::Plan<double>;
 using V2 = ffplan::Vector2<double>;
@@ -377,7 +429,7 @@ struct Trajectory {
 };
 
 template <class PlanT>
-Trajectory sample_plan(const PlanT& pl, py::object t_obj) {
+Trajectory sample_plan(const PlanT& pl, ArrayLike t_obj) {
   const Values t = as_values(t_obj, "t");
   const Batch b = common_batch({{"t", bs(t)}});
   auto tt = make_out(b, {});

@@ -111,7 +111,8 @@ def _check_callable(qual, obj, short, problems, skip_self=False, is_init=False, 
                 if pn not in [p for p, _ in params]:
                     params.append((pn, pt))
                 if pt == "object" or re.search(r"(^|[\[ ,|])object($|[\] ,|])", pt):
-                    problems.append(f"{qual}: parameter '{pn}' has the untyped runtime signature 'object'")
+                    problems.append(f"{qual}: parameter '{pn}' has the untyped runtime signature 'object' (take a typed "
+                                    "handle of python/src/convert.hpp, e.g. ArrayLike, instead of py::object)")
             returns.add(ret)
         needs_returns = not is_init and returns != {"None"}
         pnames = [p for p, _ in params]
