@@ -73,6 +73,24 @@ def _local_links(text, repo_dir):
     return re.sub(r"\[([^\]]+)\]\(([^)#\s]*)(#[^)\s]*)?\)", fix, text)
 
 
+def _python_column_links(text):
+    """The table's last column (Python) links each `name` of ffplan to its API page."""
+    def link(m):
+        obj = ffplan
+        for part in m.group(1).split("."):
+            obj = getattr(obj, part, None)
+            if obj is None:
+                return m.group(0)
+        return f"{{py:obj}}`{m.group(1)} <ffplan.{m.group(1)}>`"
+    out = []
+    for line in text.splitlines():
+        if line.startswith("|") and not line.startswith("|---"):
+            head, sep, last = line.rstrip().rstrip("|").rpartition("|")
+            line = head + sep + re.sub(r"`([A-Za-z_][\w.]*)`", link, last) + "|"
+        out.append(line)
+    return "\n".join(out) + "\n"
+
+
 def _write_if_changed(path, text):
     if not os.path.exists(path) or open(path).read() != text:
         with open(path, "w") as f:
@@ -91,7 +109,7 @@ def _write_pages(srcdir):
     end = readme.find("\n## ", start + len(README_SECTION))
     section = readme[start:end if end >= 0 else None].replace(README_SECTION, "# Equations and the functions "
                                                               "that implement them", 1)
-    _write_if_changed(os.path.join(srcdir, "equations.md"), _local_links(section, _REPO))
+    _write_if_changed(os.path.join(srcdir, "equations.md"), _python_column_links(_local_links(section, _REPO)))
     lines = ["# Derivation checks", "",
              "Standalone scripts in `docs/derivations/` that check the derivations of these pages "
              "symbolically and numerically, independently of the library.", ""]
