@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
   std::printf("  u(w) = sum b_i w^i (Eqs. 28, 30):");
   for (int i = 0; i < pl.b.n; ++i) std::printf(" b%d = %.6g", i, pl.b.c[i]);
   std::printf("\n");
-  const PlanPeaks<double> pk = peaks(pl, 4001);
+  const PlanPeaks<double> pk = peaks(pl, 4001).value;
   std::printf("  peak |tau_1|, |tau_2|           = %.4f, %.4f N m\n", pk.tau(0), pk.tau(1));
   std::printf("  peak |q1_dot|, |q2_dot|         = %.4f, %.4f rad/s\n", pk.q_dot(0), pk.q_dot(1));
   std::printf("  peak |theta0_dot|               = %.4f rad/s\n", pk.theta0_dot);

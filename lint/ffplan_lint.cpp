@@ -24,7 +24,7 @@ int use_all() {
   const auto f = transform_forward(p, a);
   ok += transform_inverse(p, f.value(0), f.value(1), f.value(2), branch_of(a)).ok();
   const auto r = plan(p, a, b, S(10), S(1));
-  ok += evaluate(r.value, S(5)).ok() + (peaks(r.value).tau(0) > S(0));
+  ok += evaluate(r.value, S(5)).ok() + (peaks(r.value).value.tau(0) > S(0));
   ok += plan_max_margin(p, a, b, S(10)).ok() + plan_max_margin(p, a, b, S(10), 7).ok();
   ok += max_margin_b4(p, a, b).ok();
   ok += b4_interval(p, a, b).ok() + reachable_attitudes(p, a, b(1), b(2)).ok();

@@ -293,13 +293,16 @@ Result<PlanState<Scalar>> evaluate_general(const GeneralPlan<Scalar>& pl, Scalar
   return make_result(state_from(pl.k, p.value, tp, t));
 }
 
-/// Peak magnitudes over a general plan, from n uniform samples (same struct as the CM planner's peaks()).
+/// Peak magnitudes over a general plan, from n uniform samples (same struct as the CM planner's peaks()),
+/// n_samples in [2, kMaxPeakSamples] (OptionInvalid otherwise).
 template <class Scalar>
 Result<PlanPeaks<Scalar>> peaks_general(const GeneralPlan<Scalar>& pl, int n_samples = 2001) {
   using std::fabs;
   PlanPeaks<Scalar> pk;
-  if (n_samples < 2) n_samples = 2;
+  if (n_samples < 2 || n_samples > kMaxPeakSamples)
+    return make_error<PlanPeaks<Scalar>>(ErrorCode::OptionInvalid, "n_samples must be in [2, 1000000]");
   for (int i = 0; i < n_samples; ++i) {
+    FFPLAN_WORK_HOOK();
     const auto st = evaluate_general(pl, pl.T * Scalar(i) / Scalar(n_samples - 1));
     if (!st) return {{}, st.status};
     pk.q_dot = pk.q_dot.cwiseMax(st.value.q_dot.cwiseAbs());

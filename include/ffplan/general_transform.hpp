@@ -15,11 +15,11 @@
 
 #include <Eigen/Core>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 
 #include "ffplan/dynamics.hpp"
 #include "ffplan/status.hpp"
 #include "ffplan/transform.hpp"
+#include "ffplan/work.hpp"
 
 namespace ffplan {
 
@@ -199,13 +199,56 @@ Result<Matrix3<Scalar>> general_jacobian(const GeneralCoefficients<Scalar>& c, c
 }
 
 namespace detail {
-// Inverse condition number sigma_min / sigma_max of a 3x3 matrix (0 when singular): a scale-free distance-to-fold
-// measure when J is first scaled row-wise to dimensionless units.
+// Largest eigenvalue of a symmetric 3x3 matrix A, closed form (the trigonometric solution of the characteristic
+// cubic): q = tr A / 3, B = A - q I, p = sqrt(tr(B^2) / 6), r = det(B / p) / 2 in [-1, 1],
+// lambda_max = q + 2 p cos(acos(r) / 3). No iteration. Accuracy: relative eps where the two smaller eigenvalues
+// coincide (r = 1, where cos is flat) or are apart; relative sqrt(eps) (1.5e-8 in double) where the two larger
+// coincide (r = -1: acos has an infinite slope there).
+template <class Scalar>
+Scalar sym3_max_eigenvalue(const Matrix3<Scalar>& A) {
+  using std::acos;
+  using std::cos;
+  using std::sqrt;
+  const Scalar q = A.trace() / Scalar(3);
+  Matrix3<Scalar> B = A;
+  B.diagonal().array() -= q;
+  const Scalar p2 = B.cwiseAbs2().sum() / Scalar(6);
+  if (!(p2 > Scalar(0))) return q;  // A = q I
+  const Scalar p = sqrt(p2);
+  Scalar r = (B / p).determinant() / Scalar(2);
+  r = r < Scalar(-1) ? Scalar(-1) : (r > Scalar(1) ? Scalar(1) : r);
+  return q + Scalar(2) * p * cos(acos(r) / Scalar(3));
+}
+
+// Inverse condition number sigma_min / sigma_max of a 3x3 matrix (0 when singular or not finite): a scale-free
+// distance-to-fold measure when J is first scaled row-wise to dimensionless units. Closed form, no iteration (an
+// SVD's sweeps have no iteration cap): with the cofactor matrix C (columns j1 x j2, j2 x j0, j0 x j1 of the columns
+// j_k of J; its singular values are s1 s2, s1 s3, s2 s3), sigma_max = s1 = sqrt(lambda_max(J^T J)),
+// s1 s2 = sqrt(lambda_max(C^T C)) and s3 = |det J| / (s1 s2). Unlike the smallest eigenvalue of J^T J (whose
+// absolute error eps s1^2 would hide any s3 / s1 below sqrt(eps)), |det J| keeps an absolute error of a few eps
+// s1 s2 s3-scale terms, so the ratio is accurate to a few eps absolute (plus the relative sqrt(eps) of
+// sym3_max_eigenvalue when two singular values coincide); checked against Eigen's JacobiSVD in
+// tests/cpp/test_general_transform.cpp.
 template <class Scalar>
 Scalar inverse_condition(const Matrix3<Scalar>& J) {
-  const Eigen::JacobiSVD<Matrix3<Scalar>> svd(J);
-  const Vector3<Scalar> s = svd.singularValues();
-  return s(0) > Scalar(0) ? s(2) / s(0) : Scalar(0);
+  using std::fabs;
+  using std::sqrt;
+  const Scalar m = J.cwiseAbs().maxCoeff();
+  if (!(m > Scalar(0)) || !(m < std::numeric_limits<Scalar>::infinity())) return Scalar(0);  // zero, NaN or inf
+  const Matrix3<Scalar> Js = J / m;  // the ratio is scale-free; no overflow in J^T J
+  Matrix3<Scalar> C;
+  for (int k = 0; k < 3; ++k) {  // C.col(k) = Js.col(k + 1) x Js.col(k + 2), indices mod 3
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    C(0, k) = Js(1, i) * Js(2, j) - Js(2, i) * Js(1, j);
+    C(1, k) = Js(2, i) * Js(0, j) - Js(0, i) * Js(2, j);
+    C(2, k) = Js(0, i) * Js(1, j) - Js(1, i) * Js(0, j);
+  }
+  const Scalar s1 = sqrt(sym3_max_eigenvalue(Matrix3<Scalar>(Js.transpose() * Js)));
+  const Scalar s12 = sqrt(sym3_max_eigenvalue(Matrix3<Scalar>(C.transpose() * C)));
+  if (!(s1 > Scalar(0)) || !(s12 > Scalar(0))) return Scalar(0);  // rank <= 1
+  const Scalar ratio = fabs(Js.col(0).dot(C.col(0))) / (s1 * s12);
+  if (!(ratio >= Scalar(0))) return Scalar(0);
+  return ratio < Scalar(1) ? ratio : Scalar(1);
 }
 
 // d(u, X, Y)/dtheta scaled to dimensionless rows (u by sum |e_k|, X and Y by rho_max).
@@ -248,13 +291,25 @@ Result<Vector3<Scalar>> general_rates(const GeneralCoefficients<Scalar>& c, cons
   return make_result(Vector3<Scalar>(J.value.partialPivLu().solve(uvw_dot)));
 }
 
-/// Options of the Newton inverse.
+/// Largest GeneralInverseOptions::max_iterations accepted (ToleranceInvalid above).
+constexpr int kMaxInverseIterations = 1000;
+/// Largest max_substeps of general_track_path accepted (OptionInvalid above): 2047 inverses per sample at most.
+constexpr int kMaxTrackSubsteps = 1024;
+
+/// Default tolerance of the Newton inverse: 1e-13 in double, 64 eps for a shorter Scalar (float: 7.6e-6), which
+/// it can reach.
+template <class Scalar>
+constexpr Scalar default_inverse_tolerance() {
+  return sizeof(Scalar) >= sizeof(double) ? Scalar(1e-13) : Scalar(64) * std::numeric_limits<Scalar>::epsilon();
+}
+
+/// Options of the Newton inverse (checked by general_inverse: ToleranceInvalid).
 template <class Scalar>
 struct GeneralInverseOptions {
-  int max_iterations = 60;           ///< Newton iterations before giving up
-  Scalar tolerance = Scalar(1e-13);  ///< on the scaled residual (u / sum|e_k|, Z / rho_max), infinity norm
-  Scalar max_step = Scalar(0.5);     ///< rad; larger Newton steps are shortened (stay on the warm start's sheet)
-  Scalar domain_slack = Scalar(1e-12);  ///< relative slack on v in [rho_min^2, rho_max^2]
+  int max_iterations = 60;  ///< Newton iterations before giving up, 1..kMaxInverseIterations
+  Scalar tolerance = default_inverse_tolerance<Scalar>();  ///< on the scaled residual (u / sum|e_k|, Z / rho_max), infinity norm; finite, > 0
+  Scalar max_step = Scalar(0.5);     ///< rad, finite, > 0; larger Newton steps are shortened (stay on the warm start's sheet)
+  Scalar domain_slack = Scalar(1e-12);  ///< relative slack on v in [rho_min^2, rho_max^2]; finite, >= 0
 };
 
 namespace detail {
@@ -286,6 +341,12 @@ Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Sc
     return make_error<V3>(ErrorCode::AngleNotFinite, "u, v and w must be finite");
   if (!detail::all_finite(theta_guess))
     return make_error<V3>(ErrorCode::AngleNotFinite, "theta_guess must be finite");
+  if (opt.max_iterations < 1 || opt.max_iterations > kMaxInverseIterations || !(opt.tolerance > Scalar(0)) ||
+      !isfinite(opt.tolerance) || !(opt.max_step > Scalar(0)) || !isfinite(opt.max_step) ||
+      !(opt.domain_slack >= Scalar(0)) || !isfinite(opt.domain_slack))
+    return make_error<V3>(ErrorCode::ToleranceInvalid,
+                          "GeneralInverseOptions: max_iterations must be in [1, 1000], tolerance and max_step finite "
+                          "and > 0, domain_slack finite and >= 0");
   const Scalar vmax = c.v_max(), slack = opt.domain_slack * vmax;
   if (v < c.v_min() - slack || v > vmax + slack)
     return make_error<V3>(ErrorCode::InverseOutOfDomain,
@@ -299,6 +360,7 @@ Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Sc
   V3 r = detail::inverse_residual(c, th, u, zt, su, sz);
   Scalar f = r.squaredNorm();
   for (int it = 0; it < opt.max_iterations; ++it) {
+    FFPLAN_WORK_HOOK();
     if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return make_result(th);
     Matrix3<Scalar> J = general_cartesian_jacobian(c, th);
     J.row(0) /= su;
@@ -315,6 +377,7 @@ Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Sc
     Scalar lambda = Scalar(1);
     bool accepted = false;
     for (int ls = 0; ls < 40; ++ls) {
+      FFPLAN_WORK_HOOK();
       const V3 trial = th + lambda * step;
       const V3 rt = detail::inverse_residual(c, trial, u, zt, su, sz);
       const Scalar ft = rt.squaredNorm();
@@ -350,7 +413,9 @@ struct TrackInfo {
 /// through up to `max_substeps` evenly spaced intermediate targets. The path is rejected with SingularJacobian if
 /// det d(u, X, Y)/dtheta changes sign between samples (the continuation jumped across a fold to the other sheet).
 /// A sample more than max_jump (rad, infinity norm) away from its predecessor is rejected with NoConvergence.
-/// theta_out must hold n entries. On failure info.solved is the index of the failing sample.
+/// theta_out must hold n entries. On failure info.solved is the index of the failing sample. OptionInvalid for
+/// max_substeps outside [1, kMaxTrackSubsteps], ToleranceInvalid for a max_jump that is not finite and > 0 (and for
+/// invalid opt, from general_inverse).
 template <class Scalar>
 Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>* uvw, int n,
                                              const Vector3<Scalar>& theta_start, Vector3<Scalar>* theta_out,
@@ -361,12 +426,16 @@ Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& 
   TrackInfo<Scalar> info;
   if (n <= 0 || !uvw || !theta_out)
     return make_error<TrackInfo<Scalar>>(ErrorCode::BoundsInvalid, "path must have n > 0 samples and output storage");
+  if (max_substeps < 1 || max_substeps > kMaxTrackSubsteps)
+    return make_error<TrackInfo<Scalar>>(ErrorCode::OptionInvalid, "max_substeps must be in [1, 1024]");
+  if (!(max_jump > Scalar(0)) || !(max_jump < std::numeric_limits<Scalar>::infinity()))
+    return make_error<TrackInfo<Scalar>>(ErrorCode::ToleranceInvalid, "max_jump must be finite and > 0 rad");
   Vector3<Scalar> prev = theta_start;
   Vector3<Scalar> prev_target = uvw[0];
   Scalar prev_det = general_cartesian_jacobian(c, theta_start).determinant();
   for (int k = 0; k < n; ++k) {
     Result<Vector3<Scalar>> sol;
-    for (int nsub = 1; nsub <= (max_substeps < 1 ? 1 : max_substeps); nsub *= 2) {
+    for (int nsub = 1; nsub <= max_substeps; nsub *= 2) {  // 1 + 2 + ... <= 2 max_substeps - 1 inverses (no overflow)
       Vector3<Scalar> th = prev;
       bool ok = true;
       for (int s = 1; s <= nsub && ok; ++s) {

@@ -118,25 +118,20 @@ struct RangeViolation {
 
 namespace detail {
 
-// tau in [0, 1] with s(tau) = s for the quintic law of Eq. 17a (monotone): Newton safeguarded by bisection.
+// tau in [0, 1] with s(tau) = s for the quintic law of Eq. 17a (monotone): Newton safeguarded by bisection
+// (detail::newton_bisect, whose iteration cap is a proven bound: polynomial.hpp).
 template <class Scalar>
 Scalar quintic_inverse(Scalar s) {
-  using std::fabs;
   if (!(s > Scalar(0))) return Scalar(0);
   if (!(s < Scalar(1))) return Scalar(1);
-  Scalar lo = 0, hi = 1, x = s;
-  for (int it = 0; it < 200; ++it) {
-    Scalar d[4];
-    QuinticTiming<Scalar>::eval(x, d);
-    const Scalar f = d[0] - s;
-    if (f == Scalar(0)) return x;
-    if (f < Scalar(0)) lo = x; else hi = x;
-    Scalar xn = d[1] > Scalar(0) ? x - f / d[1] : lo;
-    if (!(xn > lo && xn < hi)) xn = lo + (hi - lo) / Scalar(2);
-    if (fabs(xn - x) <= Scalar(4) * std::numeric_limits<Scalar>::epsilon() * x || !(hi - lo > Scalar(0))) return xn;
-    x = xn;
-  }
-  return x;
+  return newton_bisect(
+      [&](Scalar x, Scalar& f, Scalar& d) {
+        Scalar q[4];
+        QuinticTiming<Scalar>::eval(x, q);
+        f = q[0] - s;
+        d = q[1];
+      },
+      Scalar(0), Scalar(1), true, s);
 }
 
 /// The plan's own time at path parameter s (the inverse of its timing law).
@@ -226,6 +221,7 @@ bool refined_peaks(F&& f, Scalar a, Scalar b, int n, Peaks<Scalar, M>& out) {
   };
   Scalar v0[M], v1[M], v2[M];
   for (int i = 0; i < n; ++i) {
+    FFPLAN_WORK_HOOK();
     if (!f(x_of(i), v2)) return false;
     for (int m = 0; m < M; ++m) {
       if (!isfinite(v2[m])) return false;
@@ -257,7 +253,8 @@ bool refined_peaks(F&& f, Scalar a, Scalar b, int n, Peaks<Scalar, M>& out) {
       Scalar xc = hi - g * (hi - lo), xd = lo + g * (hi - lo), fc, fd;
       if (!fm(xc, fc) || !fm(xd, fd)) return false;
       const Scalar tol = Scalar(4) * std::numeric_limits<Scalar>::epsilon() * (b - a);
-      for (int it = 0; it < 120 && hi - lo > tol; ++it) {
+      for (int it = 0; it < 120 && hi - lo > tol; ++it) {  // golden section: 0.618^120 < 4 eps, so tol ends it
+        FFPLAN_WORK_HOOK();
         if (fc >= fd) {
           hi = xd;
           xd = xc;

@@ -117,6 +117,7 @@ Scalar numeric_theta0_increment(const InertiaConstants<Scalar>& k, const Numeric
     for (int i = 0; i < 2 * P.m; ++i) grad[i] = Scalar(0);
   if (at_knots) at_knots[0] = Scalar(0);
   for (int p = 0; p < panels; ++p) {
+    FFPLAN_WORK_HOOK();
     const Scalar s0 = h * Scalar(p);
     Scalar panel = 0;
     for (int g = 0; g < 5; ++g) {
@@ -143,11 +144,14 @@ Scalar numeric_theta0_increment(const InertiaConstants<Scalar>& k, const Numeric
 
 }  // namespace detail
 
+/// Largest NumericOptions::max_iterations accepted (ToleranceInvalid above).
+constexpr int kMaxNumericIterations = 1000;
+
 /// Options of the numeric fallback planner.
 template <class Scalar>
 struct NumericOptions {
   int n_shape = 3;            ///< shape terms per joint (1..4): Legendre degrees 0..n_shape-1
-  int max_iterations = 50;    ///< iterations of the shooting solve before giving up
+  int max_iterations = 50;    ///< iterations of the shooting solve before giving up, 1..kMaxNumericIterations
   Scalar tolerance = Scalar(1e-12);  ///< on |theta_0(T) - theta_0_fin|, rad
   Scalar max_step = Scalar(2);       ///< largest change of any c_ij per iteration, rad
 };
@@ -172,10 +176,11 @@ Result<GeneralPlan<Scalar>> plan_numeric(const SystemParams<Scalar>& params, con
   if (!sc) return R{{}, sc};
   if (opt.n_shape < 1 || opt.n_shape > kNumericMaxShape)
     return make_error<GeneralPlan<Scalar>>(ErrorCode::OptionInvalid, "NumericOptions::n_shape must be 1..4");
-  if (opt.max_iterations < 1 || !(opt.tolerance > Scalar(0)) || !isfinite(opt.tolerance) ||
-      !(opt.max_step > Scalar(0)) || !isfinite(opt.max_step))
+  if (opt.max_iterations < 1 || opt.max_iterations > kMaxNumericIterations || !(opt.tolerance > Scalar(0)) ||
+      !isfinite(opt.tolerance) || !(opt.max_step > Scalar(0)) || !isfinite(opt.max_step))
     return make_error<GeneralPlan<Scalar>>(ErrorCode::ToleranceInvalid,
-                                           "NumericOptions: max_iterations >= 1, tolerance and max_step finite and > 0");
+                                           "NumericOptions: max_iterations must be in [1, 1000], tolerance and "
+                                           "max_step finite and > 0");
   R out;
   GeneralPlan<Scalar>& pl = out.value;
   pl.method = PlanMethod::Numeric;

@@ -368,20 +368,27 @@ struct PlanPeaks {
   Vector2<Scalar> tau = Vector2<Scalar>::Zero();    ///< max |tau_1|, |tau_2|, N m
 };
 
-/// The peaks of a plan from n_samples uniform samples on [0, T].
+/// Most samples a peaks() or peaks_general() call takes (OptionInvalid above; the work is linear in n_samples).
+constexpr int kMaxPeakSamples = 1000000;
+
+/// The peaks of a plan from n_samples uniform samples on [0, T], n_samples in [2, kMaxPeakSamples]
+/// (OptionInvalid otherwise); PlanInvalid for a plan not made by a planner.
 template <class Scalar>
-PlanPeaks<Scalar> peaks(const Plan<Scalar>& pl, int n_samples = 2001) {
+Result<PlanPeaks<Scalar>> peaks(const Plan<Scalar>& pl, int n_samples = 2001) {
   using std::fabs;
   PlanPeaks<Scalar> pk;
-  if (n_samples < 2) n_samples = 2;
+  if (n_samples < 2 || n_samples > kMaxPeakSamples)
+    return make_error<PlanPeaks<Scalar>>(ErrorCode::OptionInvalid, "n_samples must be in [2, 1000000]");
   for (int i = 0; i < n_samples; ++i) {
+    FFPLAN_WORK_HOOK();
     const Scalar t = pl.T * Scalar(i) / Scalar(n_samples - 1);
-    const auto st = evaluate(pl, t).value;
-    pk.q_dot = pk.q_dot.cwiseMax(st.q_dot.cwiseAbs());
-    pk.tau = pk.tau.cwiseMax(st.tau.cwiseAbs());
-    if (fabs(st.theta_dot(0)) > pk.theta0_dot) pk.theta0_dot = fabs(st.theta_dot(0));
+    const auto st = evaluate(pl, t);
+    if (!st) return forward_error<PlanPeaks<Scalar>>(st.status);
+    pk.q_dot = pk.q_dot.cwiseMax(st.value.q_dot.cwiseAbs());
+    pk.tau = pk.tau.cwiseMax(st.value.tau.cwiseAbs());
+    if (fabs(st.value.theta_dot(0)) > pk.theta0_dot) pk.theta0_dot = fabs(st.value.theta_dot(0));
   }
-  return pk;
+  return make_result(pk);
 }
 
 }  // namespace ffplan

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "ffplan/work.hpp"
+
 namespace ffplan {
 
 /// p(x) = c[0] + c[1] x + ... + c[n-1] x^(n-1), at most Cap coefficients, stored inline.
@@ -85,26 +87,66 @@ Polynomial<Scalar, Cap> poly_axpy(Scalar alpha, const Polynomial<Scalar, Cap>& x
 }
 
 
-// Root of a polynomial that changes sign on [a, b] (pa = p(a), p(b) of the opposite sign):
-// Newton's method safeguarded by bisection, so it never leaves the bracket and always converges.
-template <class Scalar, int Cap>
-Scalar bracketed_root(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scalar pa) {
+// Iteration cap of newton_bisect for any bracket of finite Scalars. Proof that the loop ends on its own before it:
+// the bracket [a, b] never grows; whenever 8 iterations in a row fail to shrink it to 0.7 of its width at the last
+// such shrink, the next point is the midpoint, so every 9 iterations shrink it by 0.7 or more (the midpoint's
+// rounding adds at most width / 8 while width > 4 eps |x|), and every 18 halve it. A width of at most
+// 2^(max_exponent + 1) (two finite Scalars) reaches the stopping width 4 eps (|x| + 1e-30) >= 2^-(digits + 100)
+// within max_exponent + digits + 101 halvings. For double: 18 x 1178 = 21 204 iterations (in practice < 10).
+template <class Scalar>
+constexpr int newton_bisect_cap() {
+  return 18 * (std::numeric_limits<Scalar>::max_exponent + std::numeric_limits<Scalar>::digits + 101);
+}
+
+// The midpoint of [a, b], also when b - a overflows.
+template <class Scalar>
+Scalar midpoint(Scalar a, Scalar b) {
+  const Scalar w = b - a;
+  return w < std::numeric_limits<Scalar>::infinity() ? a + w / Scalar(2) : a / Scalar(2) + b / Scalar(2);
+}
+
+// Root of f on [a, b] where f changes sign (neg_at_a: f(a) < 0), from x0 in [a, b]: Newton's method safeguarded by
+// bisection, so it never leaves the bracket. fdf(x, f, df) sets f(x) and f'(x). Stops when f(x) = 0, when the
+// Newton correction is below 4 eps (|x| + 1e-30), or when the bracket is that narrow; the cap
+// (newton_bisect_cap) is a proven bound, never reached (see above), so reaching it is not an error case.
+template <class Scalar, class F>
+Scalar newton_bisect(const F& fdf, Scalar a, Scalar b, bool neg_at_a, Scalar x0) {
   using std::fabs;
-  const Polynomial<Scalar, Cap> dp = p.derivative();
-  const bool neg_at_a = pa < Scalar(0);
-  Scalar x = a + (b - a) / Scalar(2);
-  for (int it = 0; it < 200; ++it) {
-    const Scalar fx = p(x);
+  const Scalar eps = std::numeric_limits<Scalar>::epsilon();
+  Scalar x = x0, w_ref = b - a;
+  int stalled = 0;
+  for (int it = 0; it < newton_bisect_cap<Scalar>(); ++it) {
+    FFPLAN_WORK_HOOK();
+    Scalar fx, d;
+    fdf(x, fx, d);
     if (fx == Scalar(0)) return x;
     if ((fx < Scalar(0)) == neg_at_a) a = x; else b = x;
-    const Scalar d = dp(x);
+    if (b - a <= Scalar(0.7) * w_ref) {
+      w_ref = b - a;
+      stalled = 0;
+    } else {
+      ++stalled;
+    }
     Scalar xn = (d != Scalar(0)) ? x - fx / d : a;
-    if (!(xn > a && xn < b)) xn = a + (b - a) / Scalar(2);  // Newton left the bracket: bisect
-    if (xn == x || !(b - a > Scalar(0))) return xn;
-    if (fabs(xn - x) <= Scalar(4) * std::numeric_limits<Scalar>::epsilon() * (fabs(x) + Scalar(1e-30))) return xn;
+    if (!(xn > a && xn < b) || stalled >= 8) xn = midpoint(a, b);  // Newton left the bracket or stalls: bisect
+    const Scalar tol = Scalar(4) * eps * (fabs(x) + Scalar(1e-30));
+    if (xn == x || !(b - a > tol) || fabs(xn - x) <= tol) return xn;
     x = xn;
   }
-  return x;
+  return x;  // not reached (newton_bisect_cap)
+}
+
+// Root of a polynomial that changes sign on [a, b] (pa = p(a), p(b) of the opposite sign): newton_bisect from the
+// midpoint, so it never leaves the bracket and always converges.
+template <class Scalar, int Cap>
+Scalar bracketed_root(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scalar pa) {
+  const Polynomial<Scalar, Cap> dp = p.derivative();
+  return newton_bisect(
+      [&](Scalar x, Scalar& f, Scalar& d) {
+        f = p(x);
+        d = dp(x);
+      },
+      a, b, pa < Scalar(0), midpoint(a, b));
 }
 
 }  // namespace detail
@@ -115,6 +157,7 @@ Scalar bracketed_root(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scal
 /// exactly zero at a critical point (they do not matter for ranges). No heap.
 template <class Scalar, int Cap>
 int real_roots_in(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scalar (&roots)[Cap]) {
+  FFPLAN_WORK_HOOK();
   int deg = p.degree();
   while (deg > 0 && p.c[deg] == Scalar(0)) --deg;
   if (deg <= 0) return 0;

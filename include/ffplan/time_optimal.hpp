@@ -185,8 +185,13 @@ Scalar time_at(const RetimingLaw<Scalar>& L, Scalar s) {
     const Scalar dt = den > Scalar(0) ? Scalar(2) * ds / den : Scalar(0);
     return L.stretch * (L.t[i] + dt);
   }
-  Scalar lo = 0, hi = L.t_raw + L.window;  // smoothed law: monotone, bisection
-  for (int it = 0; it < 200 && hi - lo > Scalar(4) * std::numeric_limits<Scalar>::epsilon() * hi; ++it) {
+  // Smoothed law: monotone, bisection on [0, H] down to the width 4 eps H. Each step halves the width (up to a
+  // rounding of half an ulp of H), so 3 - log2(eps) steps end it (55 for double, 26 for float): the cap of 200 is
+  // never reached.
+  Scalar lo = 0, hi = L.t_raw + L.window;
+  const Scalar width = Scalar(4) * std::numeric_limits<Scalar>::epsilon() * hi;
+  for (int it = 0; it < 200 && hi - lo > width; ++it) {
+    FFPLAN_WORK_HOOK();
     const Scalar mid = (lo + hi) / Scalar(2);
     if (detail::smooth_at(L, mid).s < s) lo = mid; else hi = mid;
   }

@@ -7,6 +7,13 @@ namespace ffplan_py {
 
 namespace {
 
+// peaks(n_samples): the core's range [2, kMaxPeakSamples], checked here too so that the message names the value.
+void check_peak_samples(int n_samples) {
+  if (n_samples < 2 || n_samples > ffplan::kMaxPeakSamples)
+    throw py::value_error("n_samples must be >= 2 and <= " + std::to_string(ffplan::kMaxPeakSamples) + "; got " +
+                          std::to_string(n_samples));
+}
+
 // b4=1.0 as one object, so that plan() can tell an explicit b4 from the default when `shape` is given.
 PyObject* g_b4_default = nullptr;
 
@@ -257,9 +264,11 @@ void bind_general_plan(py::module_& m) {
              return g.analytic() ? py::object(py::none()) : py::object(py::int_(g.pl.iterations)); },
            "numeric: Gauss-Newton iterations used")
       .def("peaks", [](const GP& g, int n_samples) {
-             if (n_samples < 2) throw py::value_error("n_samples must be >= 2; got " + std::to_string(n_samples));
+             check_peak_samples(n_samples);
              return value_or_raise(ffplan::peaks_general(g.pl, n_samples)); },
-           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T].")
+           "n_samples"_a = 2001,
+           "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T] (2 <= n_samples <=\n"
+           "1000000; ValueError otherwise).")
       .def("sample", [](const GP& g, py::object t) { return sample_plan(g.pl, t); }, "t"_a,
            "The state at times t (s; scalar or (N,) array; clamped to [0, T]): angles, rates, accelerations (analytic:\n"
            "Newton on (u, Re Z, Im Z) and the exact rate equations; numeric: the joint polynomials and Eq. 3), torques\n"
@@ -393,9 +402,11 @@ void bind_planner(py::module_& m) {
                              "(u, v, w) at the goal (Eq. 25)")
       .def_property_readonly("params", [](const PlanD& p) { return p.params; }, "the SystemParams planned for")
       .def("peaks", [](const PlanD& p, int n_samples) {
-             if (n_samples < 2) throw py::value_error("n_samples must be >= 2; got " + std::to_string(n_samples));
-             return ffplan::peaks(p, n_samples); },
-           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T].")
+             check_peak_samples(n_samples);
+             return value_or_raise(ffplan::peaks(p, n_samples)); },
+           "n_samples"_a = 2001,
+           "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T] (2 <= n_samples <=\n"
+           "1000000; ValueError otherwise).")
       .def("sample", &sample_plan<PlanD>, "t"_a,
            "The analytic state at times t (s; scalar or (N,) array; clamped to [0, T]): angles, rates and\n"
            "accelerations (Eq. 26 with the chain rule through Eqs. 17a and 28), torques (Eq. 1), u, v, w, h.\n"

@@ -162,6 +162,8 @@ struct Fixture {
   ToppWorkspace<S> ws{};         // the time-optimal passes' storage (about 110 kB: static, as the header asks)
   RetimedPlan<Plan<S>> rp{};
   RetimedPlan<GeneralPlan<S>> rg{};
+  ManeuverRequest<S> mrq{};      // the paper's start to theta0 = 97 deg with the arm back in its start pose, |q| <= 170 deg
+  Maneuver<S> maneuver{};
 };
 
 template <class S>
@@ -190,6 +192,11 @@ bool make_fixture() {
   f.lim_range.q_lo << S(-10), S(-10);
   f.lim_range.q_hi << S(10), S(10);
   if (!retime_time_optimal(f.plan, f.lim, f.ws, f.rp)) return false;
+  f.mrq.theta_in = f.th_in;
+  f.mrq.theta_fin = Vector3<S>(S(97) * deg, S(127) * deg, S(132) * deg);
+  f.mrq.q_lo = Vector2<S>::Constant(S(-170) * deg);
+  f.mrq.q_hi = Vector2<S>::Constant(S(170) * deg);
+  f.mrq.max_segments = 8;
   f.gc = general_coefficients(f.offset).value;
   if constexpr (sizeof(S) >= sizeof(double)) {
     // Offset mount: the middle of the widest reachable interval and its b4 (inputs only; nothing is compared).
@@ -223,8 +230,8 @@ bool make_fixture() {
 struct Case {
   std::string name;
   bool (*fn)();
-  // The call's result is not required, only zero allocations: float general_inverse / general_track_path, whose
-  // default Newton tolerance (GeneralInverseOptions::tolerance = 1e-13) float cannot reach.
+  // The call's result is not required, only zero allocations: float plan_maneuver (it refuses with GoalMissed:
+  // its end check uses kGoalTolerance = 1e-9 rad, which float cannot meet) and the float maneuver it feeds.
   bool result_optional = false;
 };
 
@@ -300,7 +307,7 @@ std::vector<Case> cases() {
       {"evaluate (0, T/3, T)", [] {
          return evaluate(f.plan, S(0)).ok() && evaluate(f.plan, S(10) / S(3)).ok() && evaluate(f.plan, S(10)).ok();
        }},
-      {"peaks", [] { return peaks(f.plan).tau(0) > S(0); }},
+      {"peaks", [] { return peaks(f.plan).value.tau(0) > S(0); }},
       {"plan_max_margin (degree 4)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10)).ok(); }},
       {"max_margin_b4", [] { return max_margin_b4(f.cm, f.th_in, f.th_fin).ok(); }},
       // --- CM-mount reachability (Eqs. 32-33) ---
@@ -328,6 +335,23 @@ std::vector<Case> cases() {
          return evaluate(r, r.T / S(3)).ok() && law_at(r.law, r.T / S(2)).s_t > S(0) &&
                 time_at(r.law, S(0.5)) > S(0);
        }},
+      // --- maneuvers of several segments (maneuver.hpp) ---
+      {"plan_maneuver (several segments, joint ranges) + ManeuverReport", [] {
+         ManeuverReport<S> rep;
+         const auto m = plan_maneuver(f.cm_model, f.mrq, &rep);
+         fx<S>().maneuver = m.value;
+         return m.ok() && m.value.n >= 2 && rep.candidates > 0;
+       }, bool(sizeof(S) < sizeof(double))},
+      {"plan_maneuver (refused: SegmentBudget)", [] {
+         ManeuverRequest<S> rq = f.mrq;
+         rq.max_segments = 1;
+         return plan_maneuver(f.cm_model, rq).code() == ErrorCode::SegmentBudget;
+       }},
+      {"evaluate(Maneuver) + assemble_maneuver + margin", [] {
+         const Maneuver<S>& m = f.maneuver;
+         return evaluate(m, m.T / S(3)).ok() && evaluate(m, m.T).ok() && assemble_maneuver(m.seg, m.n).ok() &&
+                m.margin() > S(0);
+       }, bool(sizeof(S) < sizeof(double))},
       // --- general mount point: transform, inverse, continuation ---
       {"general_coefficients", [] { return general_coefficients(f.offset).ok(); }},
       {"general_forward + transform_forward_general", [] {
@@ -341,10 +365,10 @@ std::vector<Case> cases() {
       {"general_inverse", [] {
          return general_inverse(f.gc, f.uvw[100](0), f.uvw[100](1), f.uvw[100](2),
                                 Vector3<S>(fx<double>().gplan.knots[99].template cast<S>())).ok();
-       }, bool(sizeof(S) < sizeof(double))},
+       }},
       {"general_track_path (continuation)", [] {
          return general_track_path(f.gc, f.uvw, kGeneralKnots, f.th_in, fx<S>().track_out).ok();
-       }, bool(sizeof(S) < sizeof(double))},
+       }},
   };
 }
 
