@@ -224,11 +224,12 @@ Scalar sym3_max_eigenvalue(const Matrix3<Scalar>& A) {
 // distance-to-fold measure when J is first scaled row-wise to dimensionless units. Closed form, no iteration (an
 // SVD's sweeps have no iteration cap): with the cofactor matrix C (columns j1 x j2, j2 x j0, j0 x j1 of the columns
 // j_k of J; its singular values are s1 s2, s1 s3, s2 s3), sigma_max = s1 = sqrt(lambda_max(J^T J)),
-// s1 s2 = sqrt(lambda_max(C^T C)) and s3 = |det J| / (s1 s2). Unlike the smallest eigenvalue of J^T J (whose
-// absolute error eps s1^2 would hide any s3 / s1 below sqrt(eps)), |det J| keeps an absolute error of a few eps
-// s1 s2 s3-scale terms, so the ratio is accurate to a few eps absolute (plus the relative sqrt(eps) of
-// sym3_max_eigenvalue when two singular values coincide); checked against Eigen's JacobiSVD in
-// tests/cpp/test_general_transform.cpp.
+// s1 s2 = sqrt(lambda_max(C^T C)) and s3 = |det J| / (s1 s2), clamped to s2 (s3 <= s2). Unlike the smallest
+// eigenvalue of J^T J (whose absolute error eps s1^2 would hide any s3 / s1 below sqrt(eps)), det J and C have
+// absolute errors of a few eps s1^3 and eps s1^2, so the ratio's absolute error is a few eps (s1 / s2), plus a
+// relative sqrt(eps) from sym3_max_eigenvalue where two singular values coincide. That is a few eps where only one
+// singular value is small (a fold); where two are small (s2 / s1 = d) it is at most min(eps / d, d) <= 1.5e-8.
+// Checked against Eigen's JacobiSVD in tests/cpp/test_general_transform.cpp.
 template <class Scalar>
 Scalar inverse_condition(const Matrix3<Scalar>& J) {
   using std::fabs;
@@ -246,7 +247,9 @@ Scalar inverse_condition(const Matrix3<Scalar>& J) {
   const Scalar s1 = sqrt(sym3_max_eigenvalue(Matrix3<Scalar>(Js.transpose() * Js)));
   const Scalar s12 = sqrt(sym3_max_eigenvalue(Matrix3<Scalar>(C.transpose() * C)));
   if (!(s1 > Scalar(0)) || !(s12 > Scalar(0))) return Scalar(0);  // rank <= 1
-  const Scalar ratio = fabs(Js.col(0).dot(C.col(0))) / (s1 * s12);
+  const Scalar s2_rel = s12 / (s1 * s1);  // s2 / s1
+  Scalar ratio = fabs(Js.col(0).dot(C.col(0))) / (s1 * s12);
+  if (ratio > s2_rel) ratio = s2_rel;
   if (!(ratio >= Scalar(0))) return Scalar(0);
   return ratio < Scalar(1) ? ratio : Scalar(1);
 }

@@ -119,11 +119,15 @@ struct RangeViolation {
 namespace detail {
 
 // tau in [0, 1] with s(tau) = s for the quintic law of Eq. 17a (monotone): Newton safeguarded by bisection
-// (detail::newton_bisect, whose iteration cap is a proven bound: polynomial.hpp).
+// (detail::newton_bisect, whose iteration cap is a proven bound: polynomial.hpp), to relative accuracy also for tiny
+// s. Start: s(tau) = 10 tau^3 - tau^4 (15 - 6 tau) <= 10 tau^3, so tau >= cbrt(s / 10), which is also the root to
+// relative 1.5 tau; by the law's symmetry s(1 - tau) = 1 - s(tau) the same from 1 for s > 1/2.
 template <class Scalar>
 Scalar quintic_inverse(Scalar s) {
+  using std::cbrt;
   if (!(s > Scalar(0))) return Scalar(0);
   if (!(s < Scalar(1))) return Scalar(1);
+  const Scalar x0 = s <= Scalar(0.5) ? cbrt(s / Scalar(10)) : Scalar(1) - cbrt((Scalar(1) - s) / Scalar(10));
   return newton_bisect(
       [&](Scalar x, Scalar& f, Scalar& d) {
         Scalar q[4];
@@ -131,7 +135,7 @@ Scalar quintic_inverse(Scalar s) {
         f = q[0] - s;
         d = q[1];
       },
-      Scalar(0), Scalar(1), true, s);
+      Scalar(0), Scalar(1), true, x0, std::numeric_limits<Scalar>::min());
 }
 
 /// The plan's own time at path parameter s (the inverse of its timing law).

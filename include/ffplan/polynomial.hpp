@@ -91,11 +91,13 @@ Polynomial<Scalar, Cap> poly_axpy(Scalar alpha, const Polynomial<Scalar, Cap>& x
 // the bracket [a, b] never grows; whenever 8 iterations in a row fail to shrink it to 0.7 of its width at the last
 // such shrink, the next point is the midpoint, so every 9 iterations shrink it by 0.7 or more (the midpoint's
 // rounding adds at most width / 8 while width > 4 eps |x|), and every 18 halve it. A width of at most
-// 2^(max_exponent + 1) (two finite Scalars) reaches the stopping width 4 eps (|x| + 1e-30) >= 2^-(digits + 100)
-// within max_exponent + digits + 101 halvings. For double: 18 x 1178 = 21 204 iterations (in practice < 10).
+// 2^(max_exponent + 1) (two finite Scalars) reaches the stopping width 4 eps (|x| + floor) >= 4 eps min() =
+// 2^(min_exponent - digits + 2) within max_exponent - min_exponent + digits - 1 halvings. For double:
+// 18 x 2099 = 37 782 iterations (in practice < 10); for float 5004.
 template <class Scalar>
 constexpr int newton_bisect_cap() {
-  return 18 * (std::numeric_limits<Scalar>::max_exponent + std::numeric_limits<Scalar>::digits + 101);
+  using L = std::numeric_limits<Scalar>;
+  return 18 * (L::max_exponent - L::min_exponent + L::digits + 1);
 }
 
 // The midpoint of [a, b], also when b - a overflows.
@@ -107,10 +109,12 @@ Scalar midpoint(Scalar a, Scalar b) {
 
 // Root of f on [a, b] where f changes sign (neg_at_a: f(a) < 0), from x0 in [a, b]: Newton's method safeguarded by
 // bisection, so it never leaves the bracket. fdf(x, f, df) sets f(x) and f'(x). Stops when f(x) = 0, when the
-// Newton correction is below 4 eps (|x| + 1e-30), or when the bracket is that narrow; the cap
-// (newton_bisect_cap) is a proven bound, never reached (see above), so reaching it is not an error case.
+// Newton correction is below 4 eps (|x| + floor), or when the bracket is that narrow (floor >= min(): an absolute
+// resolution near 0); the cap (newton_bisect_cap) is a proven bound, never reached (see above), so reaching it is
+// not an error case.
 template <class Scalar, class F>
-Scalar newton_bisect(const F& fdf, Scalar a, Scalar b, bool neg_at_a, Scalar x0) {
+Scalar newton_bisect(const F& fdf, Scalar a, Scalar b, bool neg_at_a, Scalar x0, Scalar floor) {
+  if (!(floor >= std::numeric_limits<Scalar>::min())) floor = std::numeric_limits<Scalar>::min();
   using std::fabs;
   const Scalar eps = std::numeric_limits<Scalar>::epsilon();
   Scalar x = x0, w_ref = b - a;
@@ -128,9 +132,10 @@ Scalar newton_bisect(const F& fdf, Scalar a, Scalar b, bool neg_at_a, Scalar x0)
       ++stalled;
     }
     Scalar xn = (d != Scalar(0)) ? x - fx / d : a;
+    const Scalar tol = Scalar(4) * eps * (fabs(x) + floor);
+    if (fabs(xn - x) <= tol && xn >= a && xn <= b) return xn;  // converged (also when the correction is below an ulp)
     if (!(xn > a && xn < b) || stalled >= 8) xn = midpoint(a, b);  // Newton left the bracket or stalls: bisect
-    const Scalar tol = Scalar(4) * eps * (fabs(x) + Scalar(1e-30));
-    if (xn == x || !(b - a > tol) || fabs(xn - x) <= tol) return xn;
+    if (xn == x || !(b - a > tol)) return xn;
     x = xn;
   }
   return x;  // not reached (newton_bisect_cap)
@@ -146,7 +151,7 @@ Scalar bracketed_root(const Polynomial<Scalar, Cap>& p, Scalar a, Scalar b, Scal
         f = p(x);
         d = dp(x);
       },
-      a, b, pa < Scalar(0), midpoint(a, b));
+      a, b, pa < Scalar(0), midpoint(a, b), Scalar(1e-30));
 }
 
 }  // namespace detail

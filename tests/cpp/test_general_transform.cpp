@@ -17,6 +17,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <unsupported/Eigen/AutoDiff>
 
@@ -519,6 +520,129 @@ TEST_CASE("domain and input errors", "[general][errors]") {
   CHECK(std::string(ffplan::to_string(ErrorCode::ChartBoundary)) == "ChartBoundary");
   CHECK(std::string(ffplan::to_string(ErrorCode::NoConvergence)) == "NoConvergence");
   CHECK(std::string(ffplan::to_string(ErrorCode::SingularJacobian)) == "SingularJacobian");
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Bounded work: inverse_condition is a closed form (no SVD sweeps). Reference: Eigen's JacobiSVD.
+
+namespace {
+double svd_ratio(const Mat3& J, double* s2_over_s1 = nullptr) {
+  const Vec3 s = Eigen::JacobiSVD<Mat3>(J).singularValues();
+  if (s2_over_s1) *s2_over_s1 = s(1) / s(0);
+  return s(0) > 0 ? s(2) / s(0) : 0.0;
+}
+Mat3 random_orthogonal(std::mt19937_64& rng) {
+  std::normal_distribution<double> n01;
+  Mat3 A;
+  for (int i = 0; i < 9; ++i) A(i) = n01(rng);
+  return Eigen::HouseholderQR<Mat3>(A).householderQ();
+}
+}  // namespace
+
+TEST_CASE("inverse_condition: closed form against Eigen's JacobiSVD", "[general][bounded]") {
+  std::mt19937_64 rng(20261216);
+  std::uniform_real_distribution<double> u11(-1, 1), u01(0, 1);
+  double worst_random = 0, worst_fold = 0;
+  // Random matrices, entries in [-1, 1], and the same scaled by 1e150 and 1e-150 (scale-free).
+  for (int it = 0; it < 20000; ++it) {
+    Mat3 J;
+    for (int i = 0; i < 9; ++i) J(i) = u11(rng);
+    const double ref = svd_ratio(J), got = ffplan::detail::inverse_condition(J);
+    worst_random = std::max(worst_random, std::abs(got - ref) / ref);
+    REQUIRE(std::abs(got - ref) <= 1e-7 * ref + 1e-13);
+    REQUIRE(std::abs(ffplan::detail::inverse_condition(Mat3(J * 1e150)) - got) <= 1e-12 * got + 1e-15);
+    REQUIRE(std::abs(ffplan::detail::inverse_condition(Mat3(J * 1e-150)) - got) <= 1e-12 * got + 1e-15);
+  }
+  // Prescribed singular values U diag(1, s2, s3) V^T: near-singular (s3 down to 1e-16 and exactly 0), repeated and
+  // nearly repeated values, both orders.
+  for (int it = 0; it < 20000; ++it) {
+    const Mat3 U = random_orthogonal(rng), V = random_orthogonal(rng);
+    const double s2 = it % 4 == 0 ? 1.0 - std::pow(10.0, -16 * u01(rng)) : std::pow(10.0, -3 * u01(rng));
+    double s3 = s2 * std::pow(10.0, -16 * u01(rng));
+    if (it % 7 == 0) s3 = 0;
+    if (it % 11 == 0) s3 = s2 * (1 - 1e-9 * u01(rng));  // the two smaller nearly equal
+    const Mat3 J = U * Vec3(1.0, s2, s3).asDiagonal() * V.transpose();
+    const double ref = svd_ratio(J), got = ffplan::detail::inverse_condition(J);
+    // both are exact up to rounding of J itself: a few eps absolute (s2 >= 1e-3 here) and 1e-7 relative
+    worst_fold = std::max(worst_fold, std::abs(got - ref));
+    INFO("s = 1, " << s2 << ", " << s3 << ": svd " << ref << ", closed form " << got);
+    REQUIRE(std::abs(got - ref) <= 1e-7 * ref + 5e-15 / s2);
+  }
+  // Two small singular values: never above s2 / s1 (a rank-1 matrix is not reported well conditioned).
+  for (int it = 0; it < 5000; ++it) {
+    const Mat3 U = random_orthogonal(rng), V = random_orthogonal(rng);
+    const double s2 = std::pow(10.0, -3 - 13 * u01(rng)), s3 = it % 2 ? 0.0 : s2 * u01(rng);
+    const Mat3 J = U * Vec3(1.0, s2, s3).asDiagonal() * V.transpose();
+    double ref_s2 = 0;
+    const double ref = svd_ratio(J, &ref_s2), got = ffplan::detail::inverse_condition(J);
+    INFO("s = 1, " << s2 << ", " << s3 << ": svd " << ref << ", closed form " << got);
+    REQUIRE(got <= 1.01 * ref_s2 + 1e-15);
+    REQUIRE(std::abs(got - ref) <= std::min(1e-14 / s2, 1.01 * ref_s2) + 1e-7 * ref + 1e-15);
+  }
+  WARN("inverse_condition vs JacobiSVD: worst relative difference on random matrices " << worst_random
+       << ", worst absolute difference with s2 >= 1e-3 " << worst_fold);
+  // Exact cases: identity, diagonal, rank 1, zero, non-finite.
+  CHECK(ffplan::detail::inverse_condition(Mat3(Mat3::Identity())) == Approx(1.0).epsilon(1e-15));
+  CHECK(ffplan::detail::inverse_condition(Mat3(Vec3(4.0, 2.0, 1.0).asDiagonal())) == Approx(0.25).epsilon(1e-15));
+  CHECK(ffplan::detail::inverse_condition(Mat3(Vec3(1, 2, 3) * Vec3(-1, 0.5, 2).transpose())) <= 1e-15);
+  CHECK(ffplan::detail::inverse_condition(Mat3(Mat3::Zero())) == 0.0);
+  Mat3 bad = Mat3::Identity();
+  bad(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  CHECK(ffplan::detail::inverse_condition(bad) == 0.0);
+  bad(1, 2) = std::numeric_limits<double>::infinity();
+  CHECK(ffplan::detail::inverse_condition(bad) == 0.0);
+  // float: the same closed form, against double's SVD of the rounded matrix
+  for (int it = 0; it < 2000; ++it) {
+    Mat3 J;
+    for (int i = 0; i < 9; ++i) J(i) = double(float(u11(rng)));
+    const double ref = svd_ratio(J);
+    const float got = ffplan::detail::inverse_condition(ffplan::Matrix3<float>(J.cast<float>()));
+    REQUIRE(std::abs(double(got) - ref) <= 1e-3 * ref + 1e-6);
+  }
+}
+
+TEST_CASE("bounded work: the inverse's options and the continuation's sub-steps are checked", "[general][bounded]") {
+  const Params p = table1_r0(0.5);
+  const Coeffs c = ffplan::general_coefficients(p).value;
+  const Vec3 th(0.5, 0.1, 0.9), g(0.52, 0.12, 0.88);
+  const Vec3 x = ffplan::general_forward(c, th);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  using Opt = ffplan::GeneralInverseOptions<double>;
+  REQUIRE(ffplan::general_inverse(c, x(0), x(1), x(2), g).ok());
+  const auto with = [&](void (*set)(Opt&)) {
+    Opt o;
+    set(o);
+    return ffplan::general_inverse(c, x(0), x(1), x(2), g, o);
+  };
+  CHECK(with([](Opt& o) { o.max_iterations = 0; }).code() == ErrorCode::ToleranceInvalid);
+  CHECK(with([](Opt& o) { o.max_iterations = 1001; }).code() == ErrorCode::ToleranceInvalid);
+  CHECK(with([](Opt& o) { o.max_iterations = 1000; }).ok());
+  CHECK(with([](Opt& o) { o.tolerance = std::numeric_limits<double>::quiet_NaN(); }).code() == ErrorCode::ToleranceInvalid);
+  CHECK(with([](Opt& o) { o.tolerance = 0; }).code() == ErrorCode::ToleranceInvalid);
+  CHECK(with([](Opt& o) { o.max_step = std::numeric_limits<double>::infinity(); }).code() == ErrorCode::ToleranceInvalid);
+  CHECK(with([](Opt& o) { o.max_step = -1; }).code() == ErrorCode::ToleranceInvalid);
+  CHECK(with([](Opt& o) { o.domain_slack = -1e-12; }).code() == ErrorCode::ToleranceInvalid);
+  CHECK(with([](Opt& o) { o.domain_slack = std::numeric_limits<double>::quiet_NaN(); }).code() ==
+        ErrorCode::ToleranceInvalid);
+  CHECK(with([](Opt& o) { o.domain_slack = 0; }).ok());
+  CHECK(std::string(with([](Opt& o) { o.max_iterations = 5000; }).message()).find("[1, 1000]") != std::string::npos);
+  // The default tolerance suits the Scalar: float reaches it (1e-13 would be out of float's reach).
+  CHECK(Opt{}.tolerance == 1e-13);
+  const auto cf = ffplan::general_coefficients(p.cast<float>()).value;
+  const ffplan::Vector3<float> xf = ffplan::general_forward(cf, ffplan::Vector3<float>(th.cast<float>()));
+  const auto rf = ffplan::general_inverse(cf, xf(0), xf(1), xf(2), ffplan::Vector3<float>(g.cast<float>()));
+  REQUIRE(rf.ok());
+  CHECK((rf.value.cast<double>() - th).cwiseAbs().maxCoeff() < 1e-4);
+  // general_track_path: max_substeps in [1, 1024], max_jump finite and > 0
+  std::vector<Vec3> uvw(3, x), out(3);
+  CHECK(ffplan::general_track_path(c, uvw.data(), 3, g, out.data(), Opt{}, 0).code() == ErrorCode::OptionInvalid);
+  CHECK(ffplan::general_track_path(c, uvw.data(), 3, g, out.data(), Opt{}, 1025).code() == ErrorCode::OptionInvalid);
+  CHECK(ffplan::general_track_path(c, uvw.data(), 3, g, out.data(), Opt{}, 1 << 30).code() == ErrorCode::OptionInvalid);
+  CHECK(ffplan::general_track_path(c, uvw.data(), 3, g, out.data(), Opt{}, 1024).ok());
+  CHECK(ffplan::general_track_path(c, uvw.data(), 3, g, out.data(), Opt{}, 1).ok());
+  CHECK(ffplan::general_track_path(c, uvw.data(), 3, g, out.data(), Opt{}, 16, nan).code() == ErrorCode::ToleranceInvalid);
+  CHECK(ffplan::general_track_path(c, uvw.data(), 3, g, out.data(), Opt{}, 16, inf).code() == ErrorCode::ToleranceInvalid);
+  CHECK(ffplan::general_track_path(c, uvw.data(), 3, g, out.data(), Opt{}, 16, 0.0).code() == ErrorCode::ToleranceInvalid);
 }
 
 TEST_CASE("r0 -> 0: coefficients and forward map are continuous; r0 = 0 relates to the CM transform (Eq. 25)",

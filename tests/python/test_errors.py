@@ -185,6 +185,10 @@ def test_sample_and_verify_errors(params, paper_plan):
     assert ei.value.code == "WorkLimit" and ei.value.category == "Numerical"
     with pytest.raises(ValueError, match="n_samples must be >= 2"):
         paper_plan.peaks(1)
+    # bounded work: at most 10^6 samples, and the message names the value
+    with pytest.raises(ValueError, match=r"^n_samples must be >= 2 and <= 1000000; got 1000001$"):
+        paper_plan.peaks(1_000_001)
+    assert paper_plan.peaks(2).tau.shape == (2,)
 
 
 def test_error_code_enum():

@@ -391,6 +391,9 @@ def test_general_errors(offset, general_plan):
     with pytest.raises(ffplan.FfplanError) as ei:
         general_plan.sample([0.0, np.nan])
     assert ei.value.code == "TimeNotFinite"
+    for bad in (1, 1_000_001):  # bounded work: 2 <= n_samples <= 10^6, the value named
+        with pytest.raises(ValueError, match=rf"^n_samples must be >= 2 and <= 1000000; got {bad}$"):
+            general_plan.peaks(bad)
 
 
 # ---- the command line with the shipped offset_mount.toml ------------------------------------------
