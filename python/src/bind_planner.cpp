@@ -266,9 +266,7 @@ void bind_general_plan(py::module_& m) {
       .def("peaks", [](const GP& g, int n_samples) {
              check_peak_samples(n_samples);
              return value_or_raise(ffplan::peaks_general(g.pl, n_samples)); },
-           "n_samples"_a = 2001,
-           "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T] (2 <= n_samples <=\n"
-           "1000000; ValueError otherwise).")
+           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T].")
       .def("sample", [](const GP& g, py::object t) { return sample_plan(g.pl, t); }, "t"_a,
            "The state at times t (s; scalar or (N,) array; clamped to [0, T]): angles, rates, accelerations (analytic:\n"
            "Newton on (u, Re Z, Im Z) and the exact rate equations; numeric: the joint polynomials and Eq. 3), torques\n"
@@ -404,9 +402,7 @@ void bind_planner(py::module_& m) {
       .def("peaks", [](const PlanD& p, int n_samples) {
              check_peak_samples(n_samples);
              return value_or_raise(ffplan::peaks(p, n_samples)); },
-           "n_samples"_a = 2001,
-           "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T] (2 <= n_samples <=\n"
-           "1000000; ValueError otherwise).")
+           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over n_samples uniform times on [0, T].")
       .def("sample", &sample_plan<PlanD>, "t"_a,
            "The analytic state at times t (s; scalar or (N,) array; clamped to [0, T]): angles, rates and\n"
            "accelerations (Eq. 26 with the chain rule through Eqs. 17a and 28), torques (Eq. 1), u, v, w, h.\n"
