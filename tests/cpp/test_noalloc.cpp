@@ -428,6 +428,24 @@ std::vector<Case> double_cases() {
       {"front door: CM, max margin, degree 7", [] {
          return plan(f.cm_model, PlanRequest<S>::max_margin(f.th_in, f.th_fin, S(10), 7)).ok();
        }},
+      {"front door with Limits: CM, max margin within joint ranges (quartic, degree 7)", [] {
+         auto rq = PlanRequest<S>::max_margin(f.th_in, f.th_fin, S(10));
+         rq.limits = f.lim_range;
+         auto rq7 = PlanRequest<S>::max_margin(f.th_in, f.th_fin, S(10), 7);
+         rq7.limits = f.lim_range;
+         PlanReport<S> rep;
+         return plan(f.cm_model, rq, &rep).ok() && plan(f.cm_model, rq7).ok();
+       }},
+      {"front door with Limits: given b4, ranges checked; refused when the path leaves them", [] {
+         auto rq = PlanRequest<S>::with_b4(f.th_in, f.th_fin, S(10), S(1));
+         rq.limits = f.lim_range;
+         auto out = rq;
+         out.limits.q_lo << S(-0.1), S(-10);
+         out.limits.q_hi << S(0.1), S(10);
+         PlanReport<S> rep;
+         return plan(f.cm_model, rq).ok() && plan(f.cm_model, out, &rep).code() == ErrorCode::JointRangeViolated &&
+                rep.range_violation.joint == 0;
+       }},
       {"front door: CM, refused (h_range in the report)", [] {
          PlanReport<S> rep;
          return !plan(f.cm_model, PlanRequest<S>::with_b4(f.th_in, f.th_fin, S(10), S(500)), &rep).ok() && rep.has_h_range;
