@@ -161,7 +161,7 @@ void bind_verify(py::module_& m) {
       .def_property_readonly("max_steps", [](const VerifierPy& v) { return v.max_steps; }, "CVODE steps per check")
       .def(
           "verify",
-          [verify_with](VerifierPy& self, py::object plan) {
+          [verify_with](VerifierPy& self, PlanLike plan) {
             return verify_with(&self.params, plan, self.rtol, self.atol, self.n_check, self.max_steps,
                                [&self](const auto& pl, const ffplan::VerifyOptions& o) {
                                  std::lock_guard<std::mutex> lock(*self.mu);

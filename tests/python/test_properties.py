@@ -206,6 +206,16 @@ def check_plan(p, pl, th_in, th_fin, T, b4, h_bound=None, n=801):
     assert np.all(np.abs(tr.u - u_ref) <= 1e-9 * bscale)
     v_ref = -np.polyval(np.polyder(b[::-1]), tr.w)
     assert np.all(np.abs(tr.v - v_ref) <= 1e-9 * bscale)
+    # a plan of a microsecond can ask more than the range policy's 1e6 rad/s: the dynamics entry points refuse
+    # such rates (by code), and the comparisons below are made only within the range
+    if np.abs(tr.theta_dot).max() > 1e6 or np.abs(tr.q_dot).max() > 1e6:
+        with pytest.raises(ffplan.FfplanError) as ei:
+            if np.abs(tr.theta_dot).max() > 1e6:
+                ffplan.angular_momentum(p, tr.theta, tr.theta_dot)
+            else:
+                ffplan.joint_torques(p, tr.q, tr.q_dot, tr.q_ddot)
+        assert ei.value.code == ffplan.ErrorCode.RateOutOfRange
+        return
     # zero angular momentum: Eq. 4 and first principles; the CM does not move
     L = ffplan.angular_momentum(p, tr.theta, tr.theta_dot)
     L_np, L_scale, lin = momentum_first_principles(p, tr.theta, tr.theta_dot)
@@ -324,7 +334,7 @@ def test_dynamics_outputs_are_finite_at_extreme_valid_inputs(p, theta, theta_dot
     ]
     assert_all_finite(outs, "dynamics")
     # batch form gives the same numbers as single calls
-    Q = np.stack([q, q + 0.5])
+    Q = np.stack([q, q - 0.5 * np.sign(q)])  # the second row moves toward 0: it stays inside the range
     assert np.array_equal(ffplan.reduced_inertia(p, Q)[0], outs[5])
     # the D-terms are inertias: the diagonal is positive (Appendix A), and D > 0
     d, _, D = ffplan.d_terms(p, q)
