@@ -14,15 +14,28 @@
 // change lies in the sum. A joint range on q2 is a band of h (exact: the band is mapped onto (-1, 1)
 // affinely, which maps cubics to cubics); a range on q1 = theta1 - theta0 is checked densely on the final
 // plans (check_joint_ranges, limits.hpp).
+//
+// The offset mount (r0 > 0, plan_maneuver_general) uses the same decomposition in relative joint
+// coordinates: rotating the whole robot by d maps a plan onto a plan (u shifts by (e0 + e1 + e2) d, v is
+// unchanged, w shifts by d), so the attitude changes that one segment between two relative poses q_a, q_b can
+// make form a set that does not depend on the attitude at its start, and chained sets add. Each set's v-domain
+// condition (v(w) inside the annulus, the analogue of |h| < 1) is decided exactly per attitude change (b_slice);
+// the fold / sheet conditions are checked by planning the chosen segments. See docs/maneuver.md.
+//
+// Limits (limits.hpp, time_optimal.hpp): time_maneuver() gives every segment its minimum quintic duration under
+// Limits (or scales them to a given total), retime_maneuver() re-times every segment (quintic, time-optimal,
+// smooth); the path, hence every waypoint and the final attitude, does not change.
 #pragma once
 
 #include <cmath>
 #include <limits>
 
+#include "ffplan/general_planner.hpp"
 #include "ffplan/limits.hpp"
 #include "ffplan/model.hpp"
 #include "ffplan/planner.hpp"
 #include "ffplan/reachability.hpp"
+#include "ffplan/time_optimal.hpp"
 
 namespace ffplan {
 
@@ -32,13 +45,31 @@ constexpr int kMaxSegments = 8;
 /// |dq1| + |dq2| = 75 + 5 deg in 10 s.
 constexpr double kManeuverPace = 10.0 / (80.0 * 3.141592653589793238462643383279502884 / 180.0);  // s/rad
 
-/// A maneuver: up to kMaxSegments rest-to-rest plans, each starting where the previous one ends.
-/// Plain data (no heap).
-template <class Scalar>
-struct Maneuver {
+/// Most segments of an offset-mount maneuver (plan_maneuver_general): its search and its segments cost far
+/// more than the CM mount's (docs/maneuver.md).
+constexpr int kMaxGeneralSegments = 4;
+
+namespace detail {
+template <class P>
+bool segment_valid(const P& p) {
+  return p.valid;
+}
+template <class P>
+bool segment_valid(const RetimedPlan<P>& r) {
+  return r.T > 0 && r.base.valid;
+}
+}  // namespace detail
+
+/// A maneuver: up to kMaxSegments rest-to-rest plans of type SegT, each starting where the previous one ends.
+/// SegT: `Plan<S>` (CM mount, Maneuver), `GeneralPlan<S>` (offset mount, GeneralManeuver) or a RetimedPlan of
+/// either (RetimedManeuver). Plain data (no heap): about 6 kB for Plan, 56 kB for GeneralPlan and 460 kB for
+/// RetimedPlan segments; keep the large kinds static or on the heap.
+template <class SegT>
+struct ManeuverOf {
+  using Scalar = plan_scalar_t<SegT>;  ///< the scalar type of the segments
   bool valid = false;  ///< true once made by a planner (a default-constructed maneuver is not evaluable)
   int n = 0;                                    ///< number of segments
-  Plan<Scalar> seg[kMaxSegments];               ///< the segments (CM quartic plans)
+  SegT seg[kMaxSegments];                       ///< the segments
   Scalar t0[kMaxSegments + 1] = {};             ///< start time of each segment; t0[n] = T
   SystemParams<Scalar> params;                  ///< the robot the maneuver was planned for
   Vector3<Scalar> theta_in = Vector3<Scalar>::Zero();   ///< start
@@ -46,13 +77,18 @@ struct Maneuver {
   Scalar T = Scalar(0);                                 ///< total duration, sum of the segments' T
   int turns = 0;                                        ///< whole turns k added to the goal (wrap)
   int lower_bound_segments = 1;                         ///< no maneuver has fewer segments (see plan_maneuver)
+  bool has_limits = false;     ///< timed under `limits` (time_maneuver, retime_maneuver)
+  Limits<Scalar> limits{};     ///< the limits it was timed under (when has_limits)
+  ActiveBound active[kMaxSegments] = {};  ///< per segment: the bound that sets its duration (when has_limits)
+  Scalar t_active[kMaxSegments] = {};     ///< where that bound is reached, maneuver time, s
+  Scalar usage[kMaxSegments] = {};        ///< its peak value / bound (1 at the minimum duration; < 1 when slower)
 
   /// Configuration i (0: start, n: end).
   Vector3<Scalar> waypoint(int i) const {
     if (n < 1 || i <= 0) return theta_in;
     return i < n ? seg[i].theta_in : seg[n - 1].theta_fin;
   }
-  /// Smallest margin min(1 - |h|) over the segments.
+  /// Smallest margin min(1 - |h|) over the segments (Plan and analytic GeneralPlan segments).
   Scalar margin() const {
     Scalar m = Scalar(1);
     for (int i = 0; i < n; ++i)
@@ -61,19 +97,31 @@ struct Maneuver {
   }
 };
 
-/// A maneuver from given segments (each must start where the previous ends, within kGoalTolerance).
+/// A maneuver of CM-mount segments (plan_maneuver).
 template <class Scalar>
-Result<Maneuver<Scalar>> assemble_maneuver(const Plan<Scalar>* segs, int n, int lower_bound = 1, int turns = 0) {
-  using M = Maneuver<Scalar>;
-  if (n < 1 || n > kMaxSegments) return make_error<M>(ErrorCode::OptionInvalid, "a maneuver has 1 to 8 segments");
-  M m;
+using Maneuver = ManeuverOf<Plan<Scalar>>;
+/// A maneuver of offset-mount segments (plan_maneuver_general), at most kMaxGeneralSegments of them.
+template <class Scalar>
+using GeneralManeuver = ManeuverOf<GeneralPlan<Scalar>>;
+/// A maneuver whose segments have been re-timed (retime_maneuver).
+template <class PlanT>
+using RetimedManeuver = ManeuverOf<RetimedPlan<PlanT>>;
+
+/// Fills m from given segments (each must start where the previous ends, within kGoalTolerance).
+template <class SegT>
+Status assemble_into(ManeuverOf<SegT>& m, const SegT* segs, int n, int lower_bound = 1, int turns = 0) {
+  using Scalar = plan_scalar_t<SegT>;
+  if (n < 1 || n > kMaxSegments) return Status::error(ErrorCode::OptionInvalid, "a maneuver has 1 to 8 segments");
+  for (int i = 0; i < n; ++i) {
+    if (!detail::segment_valid(segs[i])) return Status::error(ErrorCode::PlanInvalid, "a segment was not made by a planner", i);
+    if (i > 0 && !((segs[i].theta_in - segs[i - 1].theta_fin).cwiseAbs().maxCoeff() <= Scalar(kGoalTolerance)))
+      return Status::error(ErrorCode::OptionInvalid, "a segment does not start where the previous one ends", i);
+  }
+  m.valid = false;
   m.n = n;
   m.t0[0] = Scalar(0);
   for (int i = 0; i < n; ++i) {
-    if (!segs[i].valid) return make_error<M>(ErrorCode::PlanInvalid, "a segment was not made by a planner", i);
-    if (i > 0 && !((segs[i].theta_in - segs[i - 1].theta_fin).cwiseAbs().maxCoeff() <= Scalar(kGoalTolerance)))
-      return make_error<M>(ErrorCode::OptionInvalid, "a segment does not start where the previous one ends", i);
-    m.seg[i] = segs[i];
+    if (&m.seg[i] != &segs[i]) m.seg[i] = segs[i];
     m.t0[i + 1] = m.t0[i] + segs[i].T;
   }
   m.params = segs[0].params;
@@ -82,13 +130,23 @@ Result<Maneuver<Scalar>> assemble_maneuver(const Plan<Scalar>* segs, int n, int 
   m.T = m.t0[n];
   m.turns = turns;
   m.lower_bound_segments = lower_bound;
+  m.has_limits = false;
   m.valid = true;
-  return make_result(m);
+  return Status::success();
+}
+
+/// A maneuver from given segments (each must start where the previous ends, within kGoalTolerance).
+template <class SegT>
+Result<ManeuverOf<SegT>> assemble_maneuver(const SegT* segs, int n, int lower_bound = 1, int turns = 0) {
+  Result<ManeuverOf<SegT>> r;
+  r.status = assemble_into(r.value, segs, n, lower_bound, turns);
+  return r;
 }
 
 /// State of a maneuver at time t (clamped to [0, T]); at rest at every junction.
-template <class Scalar>
-Result<PlanState<Scalar>> evaluate(const Maneuver<Scalar>& m, Scalar t) {
+template <class SegT>
+Result<PlanState<plan_scalar_t<SegT>>> evaluate(const ManeuverOf<SegT>& m, plan_scalar_t<SegT> t) {
+  using Scalar = plan_scalar_t<SegT>;
   using std::isfinite;
   if (!m.valid) return make_error<PlanState<Scalar>>(ErrorCode::PlanInvalid, "the maneuver was not made by a planner");
   if (!isfinite(t)) return make_error<PlanState<Scalar>>(ErrorCode::TimeNotFinite, "time t must be finite");
@@ -97,6 +155,97 @@ Result<PlanState<Scalar>> evaluate(const Maneuver<Scalar>& m, Scalar t) {
   auto r = evaluate(m.seg[i], t - m.t0[i]);
   if (r) r.value.t = t < Scalar(0) ? Scalar(0) : (t > m.T ? m.T : t);
   return r;
+}
+
+/// Gives every segment of m its minimum quintic duration under lim (minimum_duration(), closed form from the
+/// scaling laws), or, with T_total > 0, those durations scaled by one factor k = T_total / (their sum) >= 1
+/// (rates then scale by 1/k, torques and accelerations by 1/k^2: every bound still holds). The path, the
+/// waypoints and the final attitude do not change. Records per segment the bound that sets its duration
+/// (m.active, m.t_active, m.usage). Errors: LimitsInvalid, JointRangeViolated (*where, *segment: which one),
+/// DurationInvalid (T_total below the sum of the minimum durations), the segments' evaluation errors.
+template <class SegT>
+Status time_maneuver(ManeuverOf<SegT>& m, const Limits<plan_scalar_t<SegT>>& lim, plan_scalar_t<SegT> T_total = 0,
+                     RangeViolation<plan_scalar_t<SegT>>* where = nullptr, int* segment = nullptr) {
+  using Scalar = plan_scalar_t<SegT>;
+  using std::isfinite;
+  if (!m.valid) return Status::error(ErrorCode::PlanInvalid, "the maneuver was not made by a planner");
+  if (!isfinite(T_total)) return Status::error(ErrorCode::DurationInvalid, "the total duration must be finite");
+  Scalar Tmin[kMaxSegments], t_act[kMaxSegments], sum = 0;
+  for (int i = 0; i < m.n; ++i) {
+    const auto md = minimum_duration(m.seg[i], lim, where);
+    if (!md) {
+      if (segment) *segment = i;
+      if (where) where->t += m.t0[i];
+      return md.status;
+    }
+    Tmin[i] = md.value.T;
+    t_act[i] = md.value.t_active;
+    m.active[i] = md.value.active;
+    sum += Tmin[i];
+  }
+  Scalar k = Scalar(1);
+  if (T_total > Scalar(0)) {
+    k = T_total / sum;
+    if (!(k >= Scalar(1) - Scalar(1e-12)))
+      return Status::error(ErrorCode::DurationInvalid,
+                           "the given T is shorter than the sum of the segments' minimum durations within the limits");
+    if (k < Scalar(1)) k = Scalar(1);
+  }
+  m.t0[0] = 0;
+  for (int i = 0; i < m.n; ++i) {
+    m.seg[i].T = k * Tmin[i];  // the path does not depend on T: only the timing changes
+    m.t0[i + 1] = m.t0[i] + m.seg[i].T;
+    m.t_active[i] = m.t0[i] + k * t_act[i];
+    m.usage[i] = m.active[i].kind == BoundKind::Rate ? Scalar(1) / k : Scalar(1) / (k * k);
+  }
+  m.T = m.t0[m.n];
+  m.has_limits = true;
+  m.limits = lim;
+  return Status::success();
+}
+
+/// Re-times every segment of m under lim with one method (TimingMethod::Quintic: retime_quintic,
+/// TimeOptimal: retime_time_optimal, Smooth: retime_smooth with `window`, 0 for its default) into out: the same
+/// path, so the same waypoints and final attitude, at rest at every junction. out is large (about 57 kB per
+/// segment): keep it static or on the heap; ws is the shared TOPP-RA workspace. Per segment, out.active is the
+/// bound that sets its duration (usage 1). Errors: as the single-plan methods (*segment: the failing one).
+template <class PlanT>
+Status retime_maneuver(const ManeuverOf<PlanT>& m, const Limits<plan_scalar_t<PlanT>>& lim, TimingMethod method,
+                       ToppWorkspace<plan_scalar_t<PlanT>>& ws, RetimedManeuver<PlanT>& out,
+                       int n_knots = kMaxToppKnots, plan_scalar_t<PlanT> window = 0,
+                       RangeViolation<plan_scalar_t<PlanT>>* where = nullptr, int* segment = nullptr) {
+  using Scalar = plan_scalar_t<PlanT>;
+  out.valid = false;
+  if (!m.valid) return Status::error(ErrorCode::PlanInvalid, "the maneuver was not made by a planner");
+  if (method != TimingMethod::Quintic && method != TimingMethod::TimeOptimal && method != TimingMethod::Smooth)
+    return Status::error(ErrorCode::OptionInvalid, "method must be Quintic, TimeOptimal or Smooth");
+  out.t0[0] = Scalar(0);
+  for (int i = 0; i < m.n; ++i) {
+    const Status st = method == TimingMethod::Quintic ? retime_quintic(m.seg[i], lim, out.seg[i], where)
+                      : method == TimingMethod::TimeOptimal
+                          ? retime_time_optimal(m.seg[i], lim, ws, out.seg[i], n_knots, where)
+                          : retime_smooth(m.seg[i], lim, ws, out.seg[i], window, n_knots, where);
+    if (!st) {
+      if (segment) *segment = i;
+      if (where) where->t += m.t0[i];
+      return st;
+    }
+    out.t0[i + 1] = out.t0[i] + out.seg[i].T;
+    out.active[i] = out.seg[i].law.limiting;
+    out.t_active[i] = out.t0[i] + out.seg[i].law.t_limiting;
+    out.usage[i] = Scalar(1);
+  }
+  out.n = m.n;
+  out.params = m.params;
+  out.theta_in = m.theta_in;
+  out.theta_fin = m.theta_fin;
+  out.T = out.t0[m.n];
+  out.turns = m.turns;
+  out.lower_bound_segments = m.lower_bound_segments;
+  out.has_limits = true;
+  out.limits = lim;
+  out.valid = true;
+  return Status::success();
 }
 
 /// What to plan: start and goal, joint ranges, segment budget, duration.
@@ -111,6 +260,10 @@ struct ManeuverRequest {
   int max_segments = 4;  ///< 1..kMaxSegments
   bool wrap = true;      ///< the goal's attitude counts modulo 2 pi (theta_fin + 2 pi k (1, 1, 1))
   Scalar T = Scalar(0);  ///< total duration, s; <= 0: each segment at kManeuverPace per rad of joint travel
+  /// Time the segments under `limits` (time_maneuver): T <= 0 gives each segment its minimum quintic duration,
+  /// T > 0 scales those to the total. The limits' joint ranges hold as well as q_lo / q_hi (their intersection).
+  bool use_limits = false;
+  Limits<Scalar> limits{};  ///< with use_limits
 };
 
 /// What plan_maneuver did.
@@ -123,6 +276,7 @@ struct ManeuverReport {
   Scalar lambda = 0;             ///< where in the summed interval the goal sits (0..1; 0.5: the middle)
   int candidates = 0;            ///< waypoint sequences built into plans and checked
   int rejected_q1 = 0;           ///< of them, refused by the dense check of the q1 range
+  ErrorCode last_refusal = ErrorCode::Ok;  ///< the last refusal met by the search (a segment's plan or a range)
 };
 
 namespace detail {
@@ -241,17 +395,18 @@ struct ManeuverSearch {
   }
 };
 
-// Waypoints for n segments: the path maximising (dir = +1) the sum of the upper ends, or minimising
-// (dir = -1) the sum of the lower ends (dynamic programming over the layers of candidates).
-template <class Scalar>
-bool best_path(const ManeuverSearch<Scalar>& S, int dir, int* path) {
-  const int n = S.n;
+// Waypoints for n segments over layers of `width` candidates (layer 0: the start, layer n: the goal, one
+// node each): the path maximising (dir = +1) the sum of the upper interval ends, or minimising (dir = -1) the
+// sum of the lower ends, by dynamic programming. edge(layer, i, j, lo, hi): the interval of the segment from
+// node i of `layer` to node j of layer + 1 (false: no segment).
+template <class Scalar, int Width, class Edge>
+bool best_path_dp(int n, int dir, const Edge& edge, int* path) {
   const Scalar ninf = -std::numeric_limits<Scalar>::infinity();
-  Scalar best[kManeuverLayer], next[kManeuverLayer];
-  int parent[kMaxSegments][kManeuverLayer];
-  auto score = [&](const MNode<Scalar>& x, const MNode<Scalar>& y, Scalar& out) {
+  Scalar best[Width], next[Width];
+  int parent[kMaxSegments][Width] = {};
+  auto score = [&](int layer, int i, int j, Scalar& out) {
     Scalar lo, hi;
-    if (!S.edge(x, y, lo, hi)) return false;
+    if (!edge(layer, i, j, lo, hi)) return false;
     out = dir > 0 ? hi : -lo;
     return true;
   };
@@ -259,31 +414,31 @@ bool best_path(const ManeuverSearch<Scalar>& S, int dir, int* path) {
   path[n] = 0;
   if (n == 1) {
     Scalar s;
-    return score(S.start, S.goal, s);
+    return score(0, 0, 0, s);
   }
-  for (int j = 0; j < kManeuverLayer; ++j) {
+  for (int j = 0; j < Width; ++j) {
     Scalar s;
-    best[j] = score(S.start, S.wp[1][j], s) ? s : ninf;
+    best[j] = score(0, 0, j, s) ? s : ninf;
   }
   for (int layer = 2; layer < n; ++layer) {
-    for (int j = 0; j < kManeuverLayer; ++j) {
+    for (int j = 0; j < Width; ++j) {
       next[j] = ninf;
-      for (int i = 0; i < kManeuverLayer; ++i) {
+      for (int i = 0; i < Width; ++i) {
         Scalar s;
-        if (best[i] == ninf || !score(S.wp[layer - 1][i], S.wp[layer][j], s)) continue;
+        if (best[i] == ninf || !score(layer - 1, i, j, s)) continue;
         if (best[i] + s > next[j]) {
           next[j] = best[i] + s;
           parent[layer][j] = i;
         }
       }
     }
-    for (int j = 0; j < kManeuverLayer; ++j) best[j] = next[j];
+    for (int j = 0; j < Width; ++j) best[j] = next[j];
   }
   Scalar top = ninf;
   int arg = -1;
-  for (int i = 0; i < kManeuverLayer; ++i) {
+  for (int i = 0; i < Width; ++i) {
     Scalar s;
-    if (best[i] == ninf || !score(S.wp[n - 1][i], S.goal, s)) continue;
+    if (best[i] == ninf || !score(n - 1, i, 0, s)) continue;
     if (best[i] + s > top) {
       top = best[i] + s;
       arg = i;
@@ -293,6 +448,115 @@ bool best_path(const ManeuverSearch<Scalar>& S, int dir, int* path) {
   path[n - 1] = arg;
   for (int layer = n - 1; layer >= 2; --layer) path[layer - 1] = parent[layer][path[layer]];
   return true;
+}
+
+template <class Scalar>
+bool best_path(const ManeuverSearch<Scalar>& S, int dir, int* path) {
+  auto edge = [&S](int layer, int i, int j, Scalar& lo, Scalar& hi) {
+    return S.edge(S.at(layer, i), S.at(layer + 1, j), lo, hi);
+  };
+  return best_path_dp<Scalar, kManeuverLayer>(S.n, dir, edge, path);
+}
+
+// Moves waypoints one grid step at a time (within their level of `grid` candidates) towards shorter joint
+// travel while the goal stays at lam in [0.2, 0.8] of the summed interval. lam_of(path, lam), travel(path).
+template <class Scalar, class LamOf, class Travel>
+void shorten_path(int* path, int n, int grid, const LamOf& lam_of, const Travel& travel) {
+  for (int pass = 0; pass < 4 * grid; ++pass) {
+    bool moved = false;
+    for (int i = 1; i < n; ++i) {
+      const int lev = path[i] / grid, j = path[i] % grid;
+      for (int step = -1; step <= 1; step += 2) {
+        const int j2 = j + step;
+        if (j2 < 0 || j2 >= grid) continue;
+        int trial[kMaxSegments + 1];
+        for (int q = 0; q <= n; ++q) trial[q] = path[q];
+        trial[i] = lev * grid + j2;
+        Scalar lt;
+        if (!lam_of(trial, lt) || lt < Scalar(0.2) || lt > Scalar(0.8)) continue;
+        if (travel(trial) < travel(path) - Scalar(1e-12)) {
+          for (int q = 0; q <= n; ++q) path[q] = trial[q];
+          moved = true;
+          break;
+        }
+      }
+    }
+    if (!moved) break;
+  }
+}
+
+// Joint travel of a segment a -> b for the default pace: max(|dq1| + |dq2|, |d theta1|), rad.
+template <class Scalar>
+Scalar segment_travel(const Vector3<Scalar>& a, const Vector3<Scalar>& b) {
+  using std::fabs;
+  const Vector2<Scalar> dq = relative_angles(b) - relative_angles(a);
+  const Scalar tr = fabs(dq(0)) + fabs(dq(1));
+  return fabs(b(1) - a(1)) > tr ? fabs(b(1) - a(1)) : tr;
+}
+
+// The band of h = cos q2 allowed by a q2 range on a branch of the inverse (h is monotone on it; Eq. 31).
+template <class Scalar>
+void h_band(const Branch& br, Scalar q2_lo, Scalar q2_hi, Scalar& mid, Scalar& half) {
+  using std::cos;
+  const Scalar base = Scalar(2) * pi<Scalar>() * Scalar(br.turns);
+  Scalar lo2 = br.sign > 0 ? base : base - pi<Scalar>(), hi2 = br.sign > 0 ? base + pi<Scalar>() : base;
+  if (q2_lo > lo2) lo2 = q2_lo;
+  if (q2_hi < hi2) hi2 = q2_hi;
+  Scalar h1 = cos(lo2), h2 = cos(hi2);
+  if (h1 > h2) { const Scalar t = h1; h1 = h2; h2 = t; }
+  if (h1 < Scalar(-1)) h1 = Scalar(-1);
+  if (h2 > Scalar(1)) h2 = Scalar(1);
+  mid = (h1 + h2) / Scalar(2);
+  half = (h2 - h1) / Scalar(2);
+}
+
+// The checks every maneuver request gets (budget, duration, angles, ranges, limits, start and goal inside the
+// ranges); q_lo / q_hi receive the ranges that hold (the request's and the limits', intersected).
+template <class Scalar>
+Status check_maneuver_request(const ManeuverRequest<Scalar>& rq, int max_budget, Vector2<Scalar>& q_lo,
+                              Vector2<Scalar>& q_hi) {
+  using std::isfinite;
+  using std::isnan;
+  if (rq.max_segments < 1 || rq.max_segments > max_budget)
+    return Status::error(ErrorCode::OptionInvalid, max_budget == kMaxSegments
+                                                       ? "max_segments must be between 1 and 8"
+                                                       : "max_segments must be between 1 and 4 for the offset mount");
+  if (isnan(rq.T) || !isfinite(rq.T) || (rq.T > Scalar(0) && !(rq.T >= Scalar(kMinDuration) && rq.T <= Scalar(kMaxDuration))))
+    return Status::error(ErrorCode::DurationInvalid, "T must be in [1e-6, 1e9] s, or <= 0 for the example's pace");
+  const Status si = check_angles(rq.theta_in);
+  if (!si) return Status::error(si.code, "theta_in must be finite and within +-1e4 rad", si.index);
+  const Status sf = check_angles(rq.theta_fin);
+  if (!sf) return Status::error(sf.code, "theta_fin must be finite and within +-1e4 rad", sf.index);
+  for (int j = 0; j < 2; ++j)
+    if (isnan(rq.q_lo(j)) || isnan(rq.q_hi(j)) || !(rq.q_lo(j) < rq.q_hi(j)))
+      return Status::error(ErrorCode::LimitsInvalid, j == 0 ? "q_range[0] (q1) must have lo < hi, neither NaN"
+                                                            : "q_range[1] (q2) must have lo < hi, neither NaN", j);
+  q_lo = rq.q_lo;
+  q_hi = rq.q_hi;
+  if (rq.use_limits) {
+    const Status sl = rq.limits.validate();
+    if (!sl) return sl;
+    for (int j = 0; j < 2; ++j) {
+      if (rq.limits.q_lo(j) > q_lo(j)) q_lo(j) = rq.limits.q_lo(j);
+      if (rq.limits.q_hi(j) < q_hi(j)) q_hi(j) = rq.limits.q_hi(j);
+      if (!(q_lo(j) < q_hi(j)))
+        return Status::error(ErrorCode::LimitsInvalid,
+                             j == 0 ? "q_range[0] (q1) and the limits' range of q1 do not overlap"
+                                    : "q_range[1] (q2) and the limits' range of q2 do not overlap", j);
+    }
+  }
+  const Vector2<Scalar> qa = relative_angles(rq.theta_in), qb = relative_angles(rq.theta_fin);
+  for (int j = 0; j < 2; ++j) {
+    if (!(qa(j) >= q_lo(j) && qa(j) <= q_hi(j)))
+      return Status::error(ErrorCode::GoalOutsideJointRange,
+                           j == 0 ? "the start's q1 = theta1 - theta0 is outside its range"
+                                  : "the start's q2 = theta2 - theta1 is outside its range", j);
+    if (!(qb(j) >= q_lo(j) && qb(j) <= q_hi(j)))
+      return Status::error(ErrorCode::GoalOutsideJointRange,
+                           j == 0 ? "the goal's q1 = theta1 - theta0 is outside its range"
+                                  : "the goal's q2 = theta2 - theta1 is outside its range", j);
+  }
+  return Status::success();
 }
 
 // q1 = theta1 - theta0 of a plan on a uniform grid of the path (a quick screen; the chosen maneuver is
@@ -333,14 +597,12 @@ Result<Plan<Scalar>> band_segment(const SystemParams<Scalar>& p, const Vector3<S
 /// |dw| <= (alpha0 |range q1| + range of alpha2 q2 + alpha3 sin q2) / (alpha0 + alpha1 + alpha2 - 2 alpha3).
 /// CM mount only (MethodInvalid for r0 > 0).
 template <class Scalar>
-Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const ManeuverRequest<Scalar>& rq,
+Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const ManeuverRequest<Scalar>& rq_in,
                                        ManeuverReport<Scalar>* report = nullptr) {
-  using std::ceil;
   using std::cos;
   using std::fabs;
   using std::floor;
   using std::isfinite;
-  using std::isnan;
   using std::sin;
   using M = Maneuver<Scalar>;
   ManeuverReport<Scalar> local;
@@ -348,32 +610,12 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
   rep = ManeuverReport<Scalar>{};
   if (model.mount != Mount::CenterOfMass)
     return make_error<M>(ErrorCode::MethodInvalid,
-                         "maneuvers of several segments are planned for the CM mount (r0 = 0) only; for r0 > 0 plan "
-                         "single segments with plan()");
+                         "plan_maneuver plans the CM mount (r0 = 0); for r0 > 0 use plan_maneuver_general");
   if (!model.has_alpha) return forward_error<M>(model.transform_status);
-  if (rq.max_segments < 1 || rq.max_segments > kMaxSegments)
-    return make_error<M>(ErrorCode::OptionInvalid, "max_segments must be between 1 and 8");
-  if (isnan(rq.T) || !isfinite(rq.T) || (rq.T > Scalar(0) && !(rq.T >= Scalar(kMinDuration) && rq.T <= Scalar(kMaxDuration))))
-    return make_error<M>(ErrorCode::DurationInvalid, "T must be in [1e-6, 1e9] s, or <= 0 for the example's pace");
-  const Status si = check_angles(rq.theta_in);
-  if (!si) return make_error<M>(si.code, "theta_in must be finite and within +-1e4 rad", si.index);
-  const Status sf = check_angles(rq.theta_fin);
-  if (!sf) return make_error<M>(sf.code, "theta_fin must be finite and within +-1e4 rad", sf.index);
-  for (int j = 0; j < 2; ++j)
-    if (isnan(rq.q_lo(j)) || isnan(rq.q_hi(j)) || !(rq.q_lo(j) < rq.q_hi(j)))
-      return make_error<M>(ErrorCode::LimitsInvalid, j == 0 ? "q_range[0] (q1) must have lo < hi, neither NaN"
-                                                            : "q_range[1] (q2) must have lo < hi, neither NaN", j);
+  ManeuverRequest<Scalar> rq = rq_in;  // with the ranges that hold (the request's and the limits')
+  const Status sc = detail::check_maneuver_request(rq_in, kMaxSegments, rq.q_lo, rq.q_hi);
+  if (!sc) return forward_error<M>(sc);
   const Vector2<Scalar> qa = relative_angles(rq.theta_in), qb = relative_angles(rq.theta_fin);
-  for (int j = 0; j < 2; ++j) {
-    if (!(qa(j) >= rq.q_lo(j) && qa(j) <= rq.q_hi(j)))
-      return make_error<M>(ErrorCode::GoalOutsideJointRange,
-                           j == 0 ? "the start's q1 = theta1 - theta0 is outside its range"
-                                  : "the start's q2 = theta2 - theta1 is outside its range", j);
-    if (!(qb(j) >= rq.q_lo(j) && qb(j) <= rq.q_hi(j)))
-      return make_error<M>(ErrorCode::GoalOutsideJointRange,
-                           j == 0 ? "the goal's q1 = theta1 - theta0 is outside its range"
-                                  : "the goal's q2 = theta2 - theta1 is outside its range", j);
-  }
   const Branch br = branch_of(rq.theta_in);
   if (branch_of(rq.theta_fin) != br)
     return make_error<M>(ErrorCode::DifferentBranches,
@@ -387,18 +629,7 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
   S.sign = br.sign;
   S.turns = br.turns;
   // The band of h from the q2 range on this branch (h = cos q2 is monotone on it; Eq. 31).
-  {
-    const Scalar base = two_pi * Scalar(br.turns);
-    Scalar lo2 = br.sign > 0 ? base : base - pi<Scalar>(), hi2 = br.sign > 0 ? base + pi<Scalar>() : base;
-    if (rq.q_lo(1) > lo2) lo2 = rq.q_lo(1);
-    if (rq.q_hi(1) < hi2) hi2 = rq.q_hi(1);
-    Scalar h1 = cos(lo2), h2 = cos(hi2);
-    if (h1 > h2) { const Scalar t = h1; h1 = h2; h2 = t; }
-    if (h1 < Scalar(-1)) h1 = Scalar(-1);
-    if (h2 > Scalar(1)) h2 = Scalar(1);
-    S.mid = (h1 + h2) / Scalar(2);
-    S.half = (h2 - h1) / Scalar(2);
-  }
+  detail::h_band(br, rq.q_lo(1), rq.q_hi(1), S.mid, S.half);
   // h levels: start, goal, and two waypoint levels at +-0.9 of the band.
   const Scalar hl[4] = {(cos(qa(1)) - S.mid) / S.half, (cos(qb(1)) - S.mid) / S.half, Scalar(0.9), Scalar(-0.9)};
   for (int i = 0; i < 4; ++i)
@@ -528,9 +759,7 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
             Vector3<Scalar> nxt(cur(0) + l + lam * (h - l), nb.w, nb.w + nb.q2);
             if (i == n - 1) nxt = goal;
             ends[i] = nxt;
-            const Vector2<Scalar> dq = relative_angles(nxt) - relative_angles(cur);
-            Scalar tr = fabs(dq(0)) + fabs(dq(1));
-            if (fabs(nxt(1) - cur(1)) > tr) tr = fabs(nxt(1) - cur(1));
+            const Scalar tr = detail::segment_travel(cur, nxt);
             travel[i] = tr;
             total_travel += tr;
             cur = nxt;
@@ -593,27 +822,8 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
             break;
           }
           // Refine: move waypoints towards shorter joint travel while the goal stays well inside the sum.
-          for (int pass = 0; pass < 4 * detail::kManeuverGrid; ++pass) {
-            bool moved = false;
-            for (int i = 1; i < n; ++i) {
-              const int lev = path[i] / detail::kManeuverGrid, j = path[i] % detail::kManeuverGrid;
-              for (int step = -1; step <= 1; step += 2) {
-                const int j2 = j + step;
-                if (j2 < 0 || j2 >= detail::kManeuverGrid) continue;
-                int trial[kMaxSegments + 1];
-                for (int q = 0; q <= n; ++q) trial[q] = path[q];
-                trial[i] = lev * detail::kManeuverGrid + j2;
-                Scalar lt;
-                if (!lam_of(trial, lt) || lt < Scalar(0.2) || lt > Scalar(0.8)) continue;
-                if (S.travel(trial) < S.travel(path) - Scalar(1e-12)) {
-                  for (int q = 0; q <= n; ++q) path[q] = trial[q];
-                  moved = true;
-                  break;
-                }
-              }
-            }
-            if (!moved) break;
-          }
+          detail::shorten_path<Scalar>(path, n, detail::kManeuverGrid, lam_of,
+                                       [&S](const int* p) { return S.travel(p); });
           const bool still = lam_of(path, lam) && lam > Scalar(0) && lam < Scalar(1);
           if (!still) break;
           any_geometric = true;
@@ -655,11 +865,483 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
   const auto end = evaluate(best, best.T);
   if (!end || !((end.value.theta - best.theta_fin).cwiseAbs().maxCoeff() <= Scalar(kGoalTolerance)))
     return make_error<M>(ErrorCode::GoalMissed, "the maneuver does not end at its goal within 1e-9 rad");
+  if (rq.use_limits) {
+    const Status st = time_maneuver(best, rq.limits, rq.T);
+    if (!st) return forward_error<M>(st);
+  }
   rep.turns = best.turns;
   rep.margin = best_margin;
   rep.joint_travel = best_travel;
   rep.lambda = best_lambda;
   return make_result(best);
+}
+
+namespace detail {
+
+constexpr int kGeneralGrid = 8;                  // q1 values per q2 level (offset mount)
+constexpr int kGeneralLevels = 2;                // q2 levels: cos q2 at 0.6, 0, -0.6 of the band of the q2 range
+constexpr int kGeneralNodes = kGeneralLevels * kGeneralGrid;  // waypoint candidates (relative poses)
+
+// The absolute configuration with attitude th0 and relative joint angles q.
+template <class Scalar>
+Vector3<Scalar> pose(Scalar th0, const Vector2<Scalar>& q) {
+  return Vector3<Scalar>(th0, th0 + q(0), th0 + q(0) + q(1));
+}
+
+// The v-domain slice of b4 for the segment (0, qa) -> (d, qb) (exact: h = (v - v_mid) / v_half is affine in b4,
+// b_slice), and the affine h; false when no b4 keeps v in the annulus or the ends are refused.
+template <class Scalar>
+bool general_slice(const SystemParams<Scalar>& p, const Vector3<Scalar>& a, const Vector3<Scalar>& b, Scalar& L,
+                   Scalar& U, AffineH<Scalar>* A_out = nullptr) {
+  const auto A = general_affine_h(p, a, b);
+  if (!A) return false;
+  const BSlice<Scalar> s = b_slice(A.value, Scalar(0), B4Bounds<Scalar>::unbounded());
+  if (!(s.mid_ok && s.L < s.U)) return false;
+  L = s.L;
+  U = s.U;
+  if (A_out) *A_out = A.value;
+  return true;
+}
+
+// A coarse screen of the fold / sheet conditions of the segment a -> b with the b4 of least peak |h| in its
+// v-domain slice: the planner's (u, v, w) path tracked on kGeneralScreenKnots knots (the planner uses 256 and
+// refines near folds), no change of the sign of det d(u, X, Y)/dtheta, ending at b.
+constexpr int kGeneralScreenKnots = 32;
+template <class Scalar>
+bool general_screen(const SystemParams<Scalar>& p, const Vector3<Scalar>& a, const Vector3<Scalar>& b) {
+  Scalar L, U;
+  AffineH<Scalar> A;
+  if (!general_slice(p, a, b, L, U, &A)) return false;
+  const Scalar wd = U - L;
+  const Scalar b4 = least_peak_b4(A.h0, A.hb, L + Scalar(0.05) * wd, U - Scalar(0.05) * wd);
+  GeneralPlan<Scalar> pl;
+  if (!general_setup(pl, p, a, b, Scalar(1), &b4, 1, 0)) return false;
+  Vector3<Scalar> uvw[kGeneralScreenKnots], th[kGeneralScreenKnots];
+  const Scalar dw = pl.w_fin - pl.w_in;
+  for (int i = 0; i < kGeneralScreenKnots; ++i) {
+    const Scalar s = Scalar(i) / Scalar(kGeneralScreenKnots - 1);
+    uvw[i] = Vector3<Scalar>(pl.g_s(s), pl.v_s(s), pl.w_in + dw * s);
+  }
+  const auto tr = general_track_path(pl.c, uvw, kGeneralScreenKnots, a, th, GeneralInverseOptions<Scalar>{}, 16, Scalar(2));
+  return tr.ok() && (th[kGeneralScreenKnots - 1] - b).cwiseAbs().maxCoeff() < Scalar(1e-6);
+}
+
+// A relative pose of the offset mount with what the search needs: v = |Z|^2 and phi = arg Z at attitude 0
+// (general_transform.hpp), h = (v - v_mid) / v_half.
+template <class Scalar>
+struct GPose {
+  Vector2<Scalar> q = Vector2<Scalar>::Zero();
+  Scalar v = 0, phi = 0, h = 2;
+};
+
+template <class Scalar>
+GPose<Scalar> gpose(const GeneralCoefficients<Scalar>& c, const Vector2<Scalar>& q) {
+  using std::atan2;
+  GPose<Scalar> g;
+  g.q = q;
+  const Vector2<Scalar> z = general_z(c, pose(Scalar(0), q));
+  g.v = z.squaredNorm();
+  g.phi = atan2(z(1), z(0));
+  const Scalar vmid = (c.v_max() + c.v_min()) / Scalar(2), vhalf = (c.v_max() - c.v_min()) / Scalar(2);
+  g.h = (g.v - vmid) / vhalf;
+  return g;
+}
+
+// The exact v-domain set of attitude changes d of one segment from pose A to pose B (the analogue of the CM
+// mount's interval; rotation invariance makes it independent of the start attitude). The planner's v(s) =
+// -g'(w) / dw runs over all cubics with the end values v_A, v_B and the mean -du/dw (g is the quartic of
+// Eqs. 28-30 with free b4), so with h = (v - v_mid) / v_half the mean of h must lie in the CM mount's
+// mean(h) interval for these end values (mean_h_interval: it depends on them alone). With dw = x, the
+// representative of d + phi_B - phi_A in (-pi, pi], and du = (e0 + e1 + e2) d + e1 dq1 + e2 d(q1 + q2):
+//   v_lo < -du / dw < v_hi  <=>  |x| in (|c3| / (v_hi + esum), |c3| / (v_lo + esum)), sign x = -sign c3,
+// c3 = e1 dq1 + e2 d(q1 + q2) - esum (phi_B - phi_A + 2 pi j) (esum + v > 0: the locked inertia). Of the
+// components for j = -1, 0, 1, the widest within |d| < pi.
+template <class Scalar>
+bool general_vdomain(const GeneralCoefficients<Scalar>& c, const GPose<Scalar>& A, const GPose<Scalar>& B, Scalar& lo,
+                     Scalar& hi) {
+  using std::fabs;
+  if (!(fabs(A.h) < Scalar(kHLimit) && fabs(B.h) < Scalar(kHLimit))) return false;
+  static const SystemParams<Scalar> pcm = SystemParams<Scalar>::paper_example();  // the set is robot-independent
+  static const CmCoefficients<Scalar> acm = cm_coefficients(pcm).value;
+  Scalar mlo, mhi;
+  if (!mean_h_interval(pcm, acm, A.h, B.h, mlo, mhi)) return false;
+  const Scalar vmid = (c.v_max() + c.v_min()) / Scalar(2), vhalf = (c.v_max() - c.v_min()) / Scalar(2);
+  const Scalar v_lo = vmid + vhalf * mlo, v_hi = vmid + vhalf * mhi;
+  const Scalar esum = c.e0 + c.e1 + c.e2;
+  const Scalar c1 = c.e1 * (B.q(0) - A.q(0)) + c.e2 * (B.q(0) + B.q(1) - A.q(0) - A.q(1));
+  const Scalar P = pi<Scalar>();
+  bool found = false;
+  for (int j = -1; j <= 1; ++j) {
+    const Scalar c2 = B.phi - A.phi + Scalar(2) * P * Scalar(j), c3 = c1 - esum * c2;
+    if (c3 == Scalar(0)) continue;
+    const Scalar r1 = fabs(c3) / (v_hi + esum), r2 = fabs(c3) / (v_lo + esum);
+    Scalar xlo = c3 < Scalar(0) ? r1 : -r2, xhi = c3 < Scalar(0) ? r2 : -r1;
+    if (xlo < -P) xlo = -P;
+    if (xhi > P) xhi = P;
+    Scalar dlo = xlo - c2, dhi = xhi - c2;
+    if (dlo < -P) dlo = -P;
+    if (dhi > P) dhi = P;
+    if (dhi > dlo && (!found || dhi - dlo > hi - lo)) {
+      lo = dlo;
+      hi = dhi;
+      found = true;
+    }
+  }
+  return found;
+}
+
+// The part of a v-domain interval (lo, hi) of the segment A -> B that passes the coarse fold / sheet screen:
+// 7 points, the longest passing run, its ends refined by bisection (6 steps each).
+template <class Scalar>
+bool general_fold_interval(const SystemParams<Scalar>& p, const GPose<Scalar>& A, const GPose<Scalar>& B, Scalar& lo,
+                           Scalar& hi) {
+  const Vector3<Scalar> a = pose(Scalar(0), A.q);
+  auto ok = [&](Scalar d) { return general_screen(p, a, pose(d, B.q)); };
+  constexpr int K = 7;
+  auto x_of = [&](int i) { return lo + (hi - lo) * (Scalar(i) + Scalar(0.5)) / Scalar(K); };
+  int f_lo = -1, f_hi = -2, run = -1;
+  for (int i = 0; i < K; ++i) {
+    if (ok(x_of(i))) {
+      if (run < 0) run = i;
+      if (i - run > f_hi - f_lo) { f_lo = run; f_hi = i; }
+    } else {
+      run = -1;
+    }
+  }
+  if (f_lo < 0) return false;
+  auto refine = [&](Scalar in, Scalar out) {
+    for (int it = 0; it < 6; ++it) {
+      const Scalar m = (in + out) / Scalar(2);
+      if (ok(m)) in = m; else out = m;
+    }
+    return in;
+  };
+  const Scalar nlo = refine(x_of(f_lo), f_lo > 0 ? x_of(f_lo - 1) : lo);
+  const Scalar nhi = refine(x_of(f_hi), f_hi < K - 1 ? x_of(f_hi + 1) : hi);
+  lo = nlo;
+  hi = nhi;
+  return hi > lo;
+}
+
+constexpr int kGeneralPoses = kGeneralNodes + 2;  // the grid, the start pose and the goal pose as waypoints
+constexpr int kGeneralCandidates = 12;            // node sequences tried, shortest joint travel first
+
+// The interval tables of a search over poses 0 .. kGeneralPoses - 1 (+ the start S = kGeneralPoses and the
+// goal G = kGeneralPoses + 1): v-domain exact, then fold-screened on demand.
+template <class Scalar>
+struct GeneralSearch {
+  static constexpr int kAll = kGeneralPoses + 2;
+  GPose<Scalar> ps[kAll];
+  signed char vdone[kAll][kAll] = {}, fdone[kAll][kAll] = {};
+  bool vok[kAll][kAll] = {}, fok[kAll][kAll] = {};
+  Scalar v[kAll][kAll][2] = {}, f[kAll][kAll][2] = {};
+
+  bool vdomain(const GeneralCoefficients<Scalar>& c, int i, int j, Scalar& lo, Scalar& hi) {
+    if (!vdone[i][j]) {
+      vok[i][j] = i != j && general_vdomain(c, ps[i], ps[j], v[i][j][0], v[i][j][1]);
+      vdone[i][j] = 1;
+    }
+    lo = v[i][j][0];
+    hi = v[i][j][1];
+    return vok[i][j];
+  }
+  bool folded(const SystemParams<Scalar>& p, const GeneralCoefficients<Scalar>& c, int i, int j, Scalar& lo, Scalar& hi) {
+    if (!fdone[i][j]) {
+      fok[i][j] = vdomain(c, i, j, f[i][j][0], f[i][j][1]) && general_fold_interval(p, ps[i], ps[j], f[i][j][0], f[i][j][1]);
+      fdone[i][j] = 1;
+    }
+    lo = f[i][j][0];
+    hi = f[i][j][1];
+    return fok[i][j];
+  }
+};
+
+// q1 and q2 of any plan on a uniform grid of its path (a quick screen; check_joint_ranges decides).
+template <class PlanT>
+bool joints_within(const PlanT& pl, const Vector2<plan_scalar_t<PlanT>>& lo, const Vector2<plan_scalar_t<PlanT>>& hi,
+                   int n_samples) {
+  using Scalar = plan_scalar_t<PlanT>;
+  for (int i = 0; i <= n_samples; ++i) {
+    const auto p = path_at(pl, Scalar(i) / Scalar(n_samples));
+    if (!p) return false;
+    const Vector2<Scalar> q = relative_angles(p.value.theta);
+    for (int j = 0; j < 2; ++j)
+      if (!(q(j) >= lo(j) && q(j) <= hi(j))) return false;
+  }
+  return true;
+}
+
+// One offset-mount segment a -> b: b4 of the least peak |h| inside the exact v-domain slice (kept 5 % of its
+// width from either end), then the planner's fold / sheet checks; on refusal the slice's 1/2, 1/4, 3/4.
+template <class Scalar>
+Result<GeneralPlan<Scalar>> general_segment(const SystemParams<Scalar>& p, const Vector3<Scalar>& a,
+                                            const Vector3<Scalar>& b, Scalar T) {
+  Scalar L, U;
+  AffineH<Scalar> A;
+  if (!general_slice(p, a, b, L, U, &A))
+    return make_error<GeneralPlan<Scalar>>(ErrorCode::HOutOfRange, "no b4 keeps v in the annulus on this segment");
+  const Scalar wd = U - L;
+  const Scalar tries[4] = {least_peak_b4(A.h0, A.hb, L + Scalar(0.05) * wd, U - Scalar(0.05) * wd), L + wd / Scalar(2),
+                           L + wd / Scalar(4), L + Scalar(3) * wd / Scalar(4)};
+  Result<GeneralPlan<Scalar>> r;
+  for (int i = 0; i < 4; ++i) {
+    r = plan_general(p, a, b, T, tries[i]);
+    if (r) return r;
+  }
+  return r;
+}
+
+}  // namespace detail
+
+/// Plans a maneuver of the fewest rest-to-rest segments for the offset mount (r0 > 0), each segment a plan of
+/// the general-mount analytic planner (plan_general: the quartic u(w) with the derived transform), into out
+/// (about 56 kB: keep it static or on the heap). Waypoints are relative poses q on a grid (8 values of q1 over
+/// its range times two q2 levels at +-0.9 of the band of cos q2 the q2 range allows); the attitude changes a
+/// segment between two poses can make are the same from any attitude (rotation invariance), their v-domain
+/// condition is exact per attitude change (detail::general_pair_interval), chained sets add, and the goal
+/// (modulo 2 pi with rq.wrap) is reached where it lies inside their sum (dynamic programming over the layers
+/// as for the CM mount). The fold / sheet conditions and both joint ranges are checked on the planned segments
+/// (q1 and q2 on 129 points per segment, then check_joint_ranges). At most kMaxGeneralSegments = 4 segments.
+/// rq.limits and rq.T as for plan_maneuver. Errors: as plan_maneuver; MethodInvalid for the CM mount or a
+/// degenerate transform.
+template <class Scalar>
+Status plan_maneuver_general(const Model<Scalar>& model, const ManeuverRequest<Scalar>& rq_in, GeneralManeuver<Scalar>& out,
+                             ManeuverReport<Scalar>* report = nullptr) {
+  static_assert(kHasDoublePrecision<Scalar>,
+                "the general-mount planners need Scalar = double (their Newton and fold tolerances are set for double)");
+  using std::fabs;
+  using std::floor;
+  using std::isfinite;
+  ManeuverReport<Scalar> local;
+  ManeuverReport<Scalar>& rep = report ? *report : local;
+  rep = ManeuverReport<Scalar>{};
+  out.valid = false;
+  if (model.mount != Mount::Offset)
+    return Status::error(ErrorCode::MethodInvalid, "plan_maneuver_general plans the offset mount (r0 > 0); for r0 = 0 use plan_maneuver");
+  if (!model.has_general) return model.transform_status;
+  ManeuverRequest<Scalar> rq = rq_in;
+  const Status sc = detail::check_maneuver_request(rq_in, kMaxGeneralSegments, rq.q_lo, rq.q_hi);
+  if (!sc) return sc;
+  const Vector2<Scalar> qa = relative_angles(rq.theta_in), qb = relative_angles(rq.theta_fin);
+  const Branch br = branch_of(rq.theta_in);
+  if (branch_of(rq.theta_fin) != br)
+    return Status::error(ErrorCode::DifferentBranches,
+                         "start and goal have q2 = theta2 - theta1 on different branches (sign of sin q2 or whole turns "
+                         "differ): the waypoints are searched on the start's branch");
+  const GeneralCoefficients<Scalar>& c = model.c;
+  const Scalar two_pi = Scalar(2) * pi<Scalar>();
+  const Scalar esum = c.e0 + c.e1 + c.e2;
+  const Scalar vmid = (c.v_max() + c.v_min()) / Scalar(2), vhalf = (c.v_max() - c.v_min()) / Scalar(2);
+
+  // The search tables live in static storage per thread (about 20 kB) to spare the stack.
+  using GS = detail::GeneralSearch<Scalar>;
+  thread_local GS S;
+  S = GS{};
+  constexpr int kS = detail::kGeneralPoses, kG = detail::kGeneralPoses + 1;
+  Scalar mid, half;
+  detail::h_band(br, rq.q_lo(1), rq.q_hi(1), mid, half);
+  const bool r1 = isfinite(rq.q_lo(0)) && isfinite(rq.q_hi(0));
+  const Scalar g_lo = r1 ? rq.q_lo(0) : qa(0) - pi<Scalar>(), g_hi = r1 ? rq.q_hi(0) : qa(0) + pi<Scalar>();
+  const Scalar pad = Scalar(0.05) * (g_hi - g_lo);
+  for (int lev = 0; lev < detail::kGeneralLevels; ++lev)
+    for (int j = 0; j < detail::kGeneralGrid; ++j) {
+      using std::acos;
+      const Scalar q1 = g_lo + pad + (g_hi - g_lo - Scalar(2) * pad) * Scalar(j) / Scalar(detail::kGeneralGrid - 1);
+      const Scalar hl = lev == 0 ? Scalar(0.6) : Scalar(-0.6);
+      const Scalar q2 = Scalar(br.sign) * acos(mid + half * hl) + two_pi * Scalar(br.turns);
+      S.ps[lev * detail::kGeneralGrid + j] = detail::gpose(c, Vector2<Scalar>(q1, q2));
+    }
+  S.ps[detail::kGeneralNodes] = S.ps[kS] = detail::gpose(c, qa);
+  S.ps[detail::kGeneralNodes + 1] = S.ps[kG] = detail::gpose(c, qb);
+
+  // Lower bound: per segment |du + v_mid dw| < v_half |dw| and |dw| <= pi (the planner's w_fin is the
+  // representative of arg Z_fin nearest w_in); du telescopes to e.(theta_fin - theta_in), dw to
+  // w_fin - w_in + 2 pi m for some whole m with |w_fin - w_in + 2 pi m| <= n pi.
+  const Scalar du0 = c.e0 * (rq.theta_fin(0) - rq.theta_in(0)) + c.e1 * (rq.theta_fin(1) - rq.theta_in(1)) +
+                     c.e2 * (rq.theta_fin(2) - rq.theta_in(2));
+  const Scalar dw0 = general_forward(c, rq.theta_fin, general_forward(c, rq.theta_in)(2))(2) - general_forward(c, rq.theta_in)(2);
+  auto lower_bound = [&](int k) {  // k: whole turns added to the goal (the whole robot turned by 2 pi k)
+    for (int n = 1; n <= 1000; ++n) {
+      bool possible = false;
+      for (int m = -n - 2; m <= n + 2 && !possible; ++m) {
+        const Scalar dw = dw0 + two_pi * Scalar(m);
+        if (fabs(dw) > Scalar(n) * pi<Scalar>() + Scalar(1e-9)) continue;
+        possible = fabs(du0 + esum * two_pi * Scalar(k) + vmid * dw) < Scalar(n) * vhalf * pi<Scalar>() + Scalar(1e-9);
+      }
+      if (possible) return n;
+    }
+    return 1001;
+  };
+  int ks[3], nk = 0;
+  {
+    const int kc = static_cast<int>(floor(-(rq.theta_fin(0) - rq.theta_in(0)) / two_pi + Scalar(0.5)));
+    const int order[3] = {0, -1, 1};
+    for (int i = 0; i < (rq.wrap ? 3 : 1); ++i) {
+      const int k = rq.wrap ? kc + order[i] : 0;
+      if (detail::angles_in_range(Vector3<Scalar>(rq.theta_fin + Vector3<Scalar>::Constant(two_pi * Scalar(k))))) ks[nk++] = k;
+    }
+  }
+  int lb = 1001;
+  for (int i = 0; i < nk; ++i)
+    if (lower_bound(ks[i]) < lb) lb = lower_bound(ks[i]);
+  rep.lower_bound_segments = lb;
+  if (lb > rq.max_segments)
+    return Status::error(ErrorCode::SegmentBudget,
+                         "the goal needs more segments than max_segments: per segment |du + v_mid dw| < v_half pi "
+                         "(the annulus of v, |dw| <= pi) gives a lower bound above it");
+
+  Limits<Scalar> lim;
+  lim.q_lo = rq.q_lo;
+  lim.q_hi = rq.q_hi;
+  const bool has_range = lim.has_range(0) || lim.has_range(1);
+  GeneralPlan<Scalar> segs[kMaxGeneralSegments];
+  Scalar best_margin = -1, best_travel = 0, best_lambda = 0;
+  bool any_geometric = false;
+  ErrorCode last_fail = ErrorCode::Ok;
+  for (int n = lb; n <= rq.max_segments && !out.valid; ++n) {
+    for (int ik = 0; ik < nk && !out.valid; ++ik) {
+      const int k = ks[ik];
+      if (lower_bound(k) > n) continue;
+      const Vector3<Scalar> goal = rq.theta_fin + Vector3<Scalar>::Constant(two_pi * Scalar(k));
+      const Scalar target = goal(0) - rq.theta_in(0);
+      // The poses of a sequence: seq[0] = start, seq[n] = goal, waypoints between.
+      auto pose_at = [&](const int* seq, int i) { return i == 0 ? kS : (i == n ? kG : seq[i]); };
+      auto sum_of = [&](const int* seq, bool fold, Scalar& lam) {
+        Scalar l = 0, h = 0;
+        for (int i = 0; i < n; ++i) {
+          Scalar a, b;
+          const int x = pose_at(seq, i), y = pose_at(seq, i + 1);
+          if (!(fold ? S.folded(model.params, c, x, y, a, b) : S.vdomain(c, x, y, a, b))) return false;
+          l += a;
+          h += b;
+        }
+        if (!(h > l)) return false;
+        lam = (target - l) / (h - l);
+        return lam > Scalar(0) && lam < Scalar(1);
+      };
+      auto travel_of = [&](const int* seq) {
+        Scalar t = 0;
+        for (int i = 0; i < n; ++i) {
+          const Vector2<Scalar> d = S.ps[pose_at(seq, i + 1)].q - S.ps[pose_at(seq, i)].q;
+          t += fabs(d(0)) + fabs(d(1));
+        }
+        return t;
+      };
+      // Every sequence of n - 1 waypoints whose exact v-domain sets sum around the goal; the kGeneralCandidates
+      // with the goal nearest the middle of the sum (then shortest joint travel) are kept (insertion, no heap).
+      int cand[detail::kGeneralCandidates][kMaxGeneralSegments + 1];
+      Scalar cand_travel[detail::kGeneralCandidates];
+      int n_cand = 0;
+      int seq[kMaxGeneralSegments + 1] = {};
+      int total_seq = 1;
+      for (int i = 1; i < n; ++i) total_seq *= detail::kGeneralPoses;
+      for (int code = 0; code < total_seq; ++code) {
+        int x = code;
+        for (int i = 1; i < n; ++i) {
+          seq[i] = x % detail::kGeneralPoses;
+          x /= detail::kGeneralPoses;
+        }
+        Scalar lam;
+        if (!sum_of(seq, false, lam)) continue;
+        // The goal near the middle of the summed sets first (the fold screen trims their ends), then short travel.
+        const Scalar tr = fabs(lam - Scalar(0.5)) + Scalar(0.01) * travel_of(seq);
+        int pos = n_cand < detail::kGeneralCandidates ? n_cand++ : detail::kGeneralCandidates;
+        if (pos == detail::kGeneralCandidates) {
+          if (!(tr < cand_travel[pos - 1])) continue;
+          --pos;
+        }
+        for (; pos > 0 && cand_travel[pos - 1] > tr; --pos) {
+          cand_travel[pos] = cand_travel[pos - 1];
+          for (int i = 0; i <= n; ++i) cand[pos][i] = cand[pos - 1][i];
+        }
+        cand_travel[pos] = tr;
+        for (int i = 0; i <= n; ++i) cand[pos][i] = seq[i];
+      }
+      for (int ci = 0; ci < n_cand && !out.valid; ++ci) {
+        const int* sq = cand[ci];
+        Scalar lam;
+        if (!sum_of(sq, true, lam)) continue;  // the fold-screened sets must still hold the goal
+        any_geometric = true;
+        // The segments, each at the same relative place lam of its set; the last ends at the goal.
+        Vector3<Scalar> ends[kMaxGeneralSegments];
+        Scalar trv[kMaxGeneralSegments], total = 0;
+        Vector3<Scalar> cur = rq.theta_in;
+        for (int i = 0; i < n; ++i) {
+          Scalar l = 0, h = 0;
+          S.folded(model.params, c, pose_at(sq, i), pose_at(sq, i + 1), l, h);
+          ends[i] = i == n - 1 ? goal : detail::pose(cur(0) + l + lam * (h - l), S.ps[pose_at(sq, i + 1)].q);
+          trv[i] = detail::segment_travel(cur, ends[i]);
+          total += trv[i];
+          cur = ends[i];
+        }
+        bool ok = true;
+        cur = rq.theta_in;
+        for (int i = 0; i < n && ok; ++i) {
+          Scalar Ti = rq.T > Scalar(0) ? rq.T * trv[i] / total : Scalar(kManeuverPace) * trv[i];
+          if (Ti < Scalar(kMinDuration)) Ti = Scalar(kMinDuration);
+          const auto r = detail::general_segment(model.params, cur, ends[i], Ti);
+          if (!r) {
+            ok = false;
+            last_fail = r.code();
+            break;
+          }
+          segs[i] = r.value;
+          cur = ends[i];
+          if (has_range && !detail::joints_within(segs[i], rq.q_lo, rq.q_hi, 128)) {
+            ok = false;
+            ++rep.rejected_q1;
+            last_fail = ErrorCode::JointRangeViolated;
+          }
+        }
+        ++rep.candidates;
+        if (!ok) continue;
+        Scalar mg = Scalar(1);
+        for (int i = 0; i < n; ++i) mg = segs[i].margin() < mg ? segs[i].margin() : mg;
+        if (assemble_into(out, segs, n, lb, k)) {
+          best_margin = mg;
+          best_travel = total;
+          best_lambda = lam;
+        }
+      }
+    }
+  }
+  rep.last_refusal = last_fail;
+  if (!out.valid) {
+    if (last_fail == ErrorCode::JointRangeViolated)
+      return Status::error(ErrorCode::JointRangeViolated,
+                           "every maneuver found within max_segments leaves a joint range (checked densely on the "
+                           "plans); allow more segments or wider ranges");
+    return Status::error(ErrorCode::SegmentBudget,
+                         any_geometric ? "no maneuver within max_segments could be planned (the segments' plans were "
+                                         "refused: folds or sheets of the transform); allow more segments"
+                                       : "no maneuver within max_segments reaches the goal's attitude (the summed "
+                                         "reachable sets of the waypoints searched miss it); allow more segments");
+  }
+  if (has_range)
+    for (int i = 0; i < out.n; ++i)
+      if (!check_joint_ranges(out.seg[i], lim)) {
+        out.valid = false;
+        return Status::error(ErrorCode::JointRangeViolated,
+                             "the maneuver found leaves a joint range between the screening samples; allow more "
+                             "segments or wider ranges");
+      }
+  const auto e = evaluate(out, out.T);
+  if (!e || !((e.value.theta - out.theta_fin).cwiseAbs().maxCoeff() <= Scalar(kGoalTolerance))) {
+    out.valid = false;
+    return Status::error(ErrorCode::GoalMissed, "the maneuver does not end at its goal within 1e-9 rad");
+  }
+  if (rq.use_limits) {
+    const Status st = time_maneuver(out, rq.limits, rq.T);
+    if (!st) {
+      out.valid = false;
+      return st;
+    }
+  }
+  rep.turns = out.turns;
+  rep.margin = best_margin;
+  rep.joint_travel = best_travel;
+  rep.lambda = best_lambda;
+  return Status::success();
 }
 
 }  // namespace ffplan
