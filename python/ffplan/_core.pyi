@@ -332,8 +332,8 @@ def plan(
 ) -> Plan | GeneralPlan:
     """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError."""
 def verify_attitude(
-    params: SystemParams | Plan | GeneralPlan | Maneuver,
-    plan: Plan | GeneralPlan | Maneuver | None = None,
+    params: SystemParams | Plan | GeneralPlan | Maneuver | RetimedPlan | RetimedManeuver,
+    plan: Plan | GeneralPlan | Maneuver | RetimedPlan | RetimedManeuver | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
     n_check: int = 1001,
@@ -547,7 +547,7 @@ def max_margin_shape(
     """(shape, margin) for u(w) of the given degree (Eqs. 27, 31); raises PlanningError."""
 def simulate(
     params: SystemParams,
-    plan: Plan | GeneralPlan | Maneuver,
+    plan: Plan | GeneralPlan | Maneuver | RetimedPlan | RetimedManeuver,
     true_params: SystemParams | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
@@ -657,15 +657,17 @@ def minimum_duration(plan: Plan, limits: Limits) -> MinimumDuration:
     """Shortest T of the quintic law (Eq. 17a) on the plan's path under limits (scaling laws, Eq. 1)."""
 
 def retime(
-    plan: Plan, limits: Limits, method: str = "time_optimal", n_knots: int = 1001, window: float | None = None
-) -> RetimedPlan:
-    """The plan's path with a time-optimal (TOPP-RA), smoothed or minimum-duration quintic law under limits."""
+    plan: Plan | Maneuver, limits: Limits, method: str = "time_optimal", n_knots: int = 1001, window: float | None = None
+) -> RetimedPlan | RetimedManeuver:
+    """The plan's path with a time-optimal (TOPP-RA), smoothed or minimum-duration quintic law under limits; a
+    Maneuver gets every segment re-timed (a RetimedManeuver)."""
 
 
 class Maneuver:
-    """Several rest-to-rest segments (Plans of Eqs. 17, 28-31), at rest at every junction. Made by plan_maneuver()."""
+    """Several rest-to-rest segments (Plans of Eqs. 17, 28-31 for r0 = 0, GeneralPlans for r0 > 0), at rest at every
+    junction. Made by plan_maneuver()."""
     @property
-    def segments(self) -> list[Plan]: ...
+    def segments(self) -> list[Plan] | list[GeneralPlan]: ...
     @property
     def waypoints(self) -> NDArray[np.float64]: ...
     @property
@@ -684,8 +686,48 @@ class Maneuver:
     def margin(self) -> float: ...
     @property
     def params(self) -> SystemParams: ...
+    @property
+    def mount(self) -> str: ...
+    @property
+    def limits(self) -> Limits | None: ...
+    @property
+    def active(self) -> list[ActiveBound] | None: ...
     def sample(self, t: ArrayLike) -> Trajectory:
         """State at times t, fields as Plan.sample (Eq. 26; torques by Eq. 1)."""
+    def __len__(self) -> int: ...
+
+class RetimedManeuver:
+    """A Maneuver with every segment re-timed under limits (made by retime()); same paths and final attitude."""
+    @property
+    def method(self) -> str: ...
+    @property
+    def limits(self) -> Limits: ...
+    @property
+    def maneuver(self) -> Maneuver: ...
+    @property
+    def segment_durations(self) -> NDArray[np.float64]: ...
+    @property
+    def waypoints(self) -> NDArray[np.float64]: ...
+    @property
+    def segment_times(self) -> NDArray[np.float64]: ...
+    @property
+    def T(self) -> float: ...
+    @property
+    def theta_in(self) -> NDArray[np.float64]: ...
+    @property
+    def theta_fin(self) -> NDArray[np.float64]: ...
+    @property
+    def turns(self) -> int: ...
+    @property
+    def lower_bound_segments(self) -> int: ...
+    @property
+    def params(self) -> SystemParams: ...
+    @property
+    def mount(self) -> str: ...
+    @property
+    def active(self) -> list[ActiveBound] | None: ...
+    def sample(self, t: ArrayLike) -> Trajectory:
+        """State at times t, fields as Plan.sample (the path at s(t), torques by Eq. 1)."""
     def __len__(self) -> int: ...
 
 def plan_maneuver(
@@ -697,5 +739,7 @@ def plan_maneuver(
     max_segments: int = 4,
     T: float | None = None,
     wrap: bool = True,
+    limits: Limits | None = None,
 ) -> Maneuver:
-    """A maneuver of the fewest rest-to-rest segments (CM mount; Eqs. 7, 25a) to any attitude within joint ranges."""
+    """A maneuver of the fewest rest-to-rest segments (Eqs. 7, 25a; either mount) to any attitude within joint ranges,
+    optionally timed under limits."""

@@ -39,28 +39,18 @@ using V3 = ffplan::Vector3<double>;
 using RetimedD = ffplan::RetimedPlan<PlanD>;
 using ffplan::ErrorCode;
 
-PyObject* g_module = nullptr;  // ffplan._core (module lifetime)
 const double kInf = std::numeric_limits<double>::infinity();
 
 using ffplan_py::fmt;  // convert.hpp
 
 std::string type_name(py::handle obj) { return py::str(py::type::of(obj).attr("__name__")); }
 
-// FfplanError (input and numerical failures) or PlanningError (infeasible), with .code.
-[[noreturn]] void raise_core(ErrorCode code, const std::string& msg) {
-  const py::module_ m = py::reinterpret_borrow<py::module_>(g_module);
-  const char* type = ffplan::category(code) == ffplan::ErrorCategory::Infeasible ? "PlanningError" : "FfplanError";
-  const py::object t = m.attr(type);
-  py::object exc = t(msg);
-  exc.attr("code") = m.attr("ErrorCode").attr(ffplan::to_string(code));
-  PyErr_SetObject(t.ptr(), exc.ptr());
-  throw py::error_already_set();
-}
-
 const char* joint_q(int j) { return j == 0 ? "q1" : "q2"; }
 
-// The core's message, plus where a path leaves a joint range.
-[[noreturn]] void raise_status(const ffplan::Status& st, const ffplan::RangeViolation<double>* where = nullptr) {
+}  // namespace
+
+namespace ffplan_py {
+std::string limits_message(const ffplan::Status& st, const ffplan::RangeViolation<double>* where) {
   std::string msg = st.message;
   if (st.code == ErrorCode::JointRangeViolated && where && where->joint >= 0) {
     const double deg = 180.0 / ffplan::pi<double>();
@@ -69,7 +59,19 @@ const char* joint_q(int j) { return j == 0 ? "q1" : "q2"; }
            fmt(where->s, "%.4g") + ") is " + (where->above ? "above its upper" : "below its lower") + " bound " +
            fmt(where->bound, "%.6g") + " rad";
   }
-  raise_core(st.code, msg);
+  return msg;
+}
+}  // namespace ffplan_py
+
+namespace {
+
+using ffplan_py::ActiveBoundPy;
+using ffplan_py::active_py;
+
+// convert.hpp's raise_status with the exception type of the code (PlanningError for Infeasible, FfplanError
+// otherwise) and the joint-range details in the message.
+[[noreturn]] void raise_limits(const ffplan::Status& st, const ffplan::RangeViolation<double>* where = nullptr) {
+  ffplan_py::raise_status(ffplan_py::error_type(st.code), st, ffplan_py::limits_message(st, where));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -96,7 +98,7 @@ V2 pair_arg(py::handle obj, const std::string& name) {
 void check_limits(const LimitsD& L) {
   double bad = 0;
   const ffplan::Status st = L.validate(&bad);
-  if (!st) raise_core(st.code, std::string(st.message) + "; got " + fmt(bad, "%.6g"));
+  if (!st) ffplan_py::raise_status(ffplan_py::error_type(st.code), st, std::string(st.message) + "; got " + fmt(bad, "%.6g"));
 }
 
 LimitsD make_limits(py::object tau_max, py::object q_dot_max, py::object q_ddot_max, py::object q_range) {
@@ -151,15 +153,6 @@ bool same_limits(const LimitsD& a, const LimitsD& b) {
 // ---------------------------------------------------------------------------------------------
 // Reports
 // ---------------------------------------------------------------------------------------------
-/// A bound that is active (reached) over [t_start, t_end] (t_start == t_end: at one instant).
-struct ActiveBoundPy {
-  std::string kind;  // "torque", "rate", "acceleration"
-  int joint = 0;     // 0 or 1 (index into tau, q_dot, q_ddot)
-  double bound = 0;  // the limit, N m, rad/s or rad/s^2
-  double t_start = 0, t_end = 0;
-  double usage = 0;  // peak value / bound over the span (1 where active)
-};
-
 double bound_of(const LimitsD& L, ffplan::ActiveBound a) {
   switch (a.kind) {
     case ffplan::BoundKind::Torque: return L.tau_max(a.joint);
@@ -169,9 +162,13 @@ double bound_of(const LimitsD& L, ffplan::ActiveBound a) {
   }
 }
 
-ActiveBoundPy active_py(const LimitsD& L, ffplan::ActiveBound a, double t0, double t1, double usage) {
+}  // namespace
+
+ActiveBoundPy ffplan_py::active_py(const LimitsD& L, ffplan::ActiveBound a, double t0, double t1, double usage) {
   return ActiveBoundPy{ffplan::to_string(a.kind), a.joint, bound_of(L, a), t0, t1, usage};
 }
+
+namespace {
 
 std::string active_repr(const ActiveBoundPy& a) {
   static const char* sym[3][2] = {{"tau_1", "tau_2"}, {"q1_dot", "q2_dot"}, {"q1_ddot", "q2_ddot"}};
@@ -200,7 +197,8 @@ struct RetimedPy {
 
 const PlanD& plan_arg(py::handle obj) {
   if (!py::isinstance<PlanD>(obj))
-    throw py::type_error("plan must be a Plan (made by ffplan.plan() for r0 = 0); got " + type_name(obj));
+    throw py::type_error("plan must be a Plan (made by ffplan.plan() for r0 = 0) or a Maneuver (ffplan.plan_maneuver()); got " +
+                         type_name(obj));
   return obj.cast<const PlanD&>();
 }
 
@@ -212,7 +210,7 @@ MinimumDurationPy minimum_duration_any(py::object plan_obj, const LimitsD& L) {
     py::gil_scoped_release release;
     r = ffplan::minimum_duration(pl, L, &where);
   }
-  if (!r) raise_status(r.status, &where);
+  if (!r) raise_limits(r.status, &where);
   const auto& md = r.value;
   MinimumDurationPy out;
   out.T = md.T;
@@ -240,12 +238,15 @@ RetimedPy retime_plan(const PlanD& pl, const LimitsD& L, const std::string& meth
                               : ffplan::retime_time_optimal(pl, L, *ws, *out, n_knots, &where);
     }
   }
-  if (!st) raise_status(st, &where);
+  if (!st) raise_limits(st, &where);
   return RetimedPy{out, pl, L, method, n_knots, window};
 }
 
-RetimedPy retime_any(py::object plan_obj, const LimitsD& L, const std::string& method, int n_knots, py::object window_obj) {
-  const PlanD& pl = plan_arg(plan_obj);
+py::object retime_any(py::object plan_obj, const LimitsD& L, const std::string& method, int n_knots, py::object window_obj) {
+  const bool maneuver = py::isinstance<ffplan_py::ManeuverPy>(plan_obj);
+  if (!maneuver) plan_arg(plan_obj);
+  if (method != "time_optimal" && method != "smooth" && method != "quintic")
+    throw py::value_error("method must be 'time_optimal', 'smooth' or 'quintic'; got '" + method + "'");
   double window = 0;
   if (!window_obj.is_none()) {
     if (method != "smooth") throw py::value_error("window applies to method='smooth' only");
@@ -256,7 +257,8 @@ RetimedPy retime_any(py::object plan_obj, const LimitsD& L, const std::string& m
   if (n_knots < 2 || n_knots > ffplan::kMaxToppKnots)
     throw py::value_error("n_knots must be in [2, " + std::to_string(ffplan::kMaxToppKnots) + "]; got " +
                           std::to_string(n_knots));
-  return retime_plan(pl, L, method, n_knots, window);
+  if (maneuver) return ffplan_py::retime_maneuver_py(plan_obj.cast<const ffplan_py::ManeuverPy&>(), L, method, n_knots, window);
+  return py::cast(retime_plan(plan_arg(plan_obj), L, method, n_knots, window));
 }
 
 // Consecutive intervals with the same nearest bound, as spans (TimeOptimal); the limiting bound otherwise.
@@ -296,7 +298,7 @@ py::array_t<double> values_arg(py::handle obj, const char* name) {
   auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
   if (d.ndim() > 1) throw py::value_error(std::string(name) + " must be a scalar or have shape (N,)");
   for (py::ssize_t i = 0; i < d.size(); ++i)
-    if (!std::isfinite(d.data()[i])) raise_core(ErrorCode::TimeNotFinite, std::string(name) + " must be finite");
+    if (!std::isfinite(d.data()[i])) ffplan_py::raise_core(ffplan_py::g_ffplan_error, ErrorCode::TimeNotFinite, std::string(name) + " must be finite");
   return d;
 }
 
@@ -337,7 +339,7 @@ PlanD plan_from_recipe(const py::tuple& t) {
   if (a.size() != 3 || b.size() != 3 || shape.empty()) throw py::value_error("RetimedPlan pickle state is malformed");
   const auto r = ffplan::plan_with_shape(params, V3(a[0], a[1], a[2]), V3(b[0], b[1], b[2]), t[3].cast<double>(),
                                          shape.data(), static_cast<int>(shape.size()));
-  if (!r) raise_status(r.status);
+  if (!r) raise_limits(r.status);
   return r.value;
 }
 
@@ -353,7 +355,6 @@ std::string retimed_repr(const RetimedPy& R) {
 }  // namespace
 
 void bind_limits(py::module_& m) {
-  g_module = m.ptr();
 
   py::class_<LimitsD>(m, "Limits",
                       "Actuator and joint limits of the arm (SI units; relative joint angles q1 = theta1 - theta0,\n"

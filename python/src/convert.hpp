@@ -86,6 +86,11 @@ inline bool is_param_error(ErrorCode c) {
   throw py::error_already_set();
 }
 
+/// The exception type of a core code: PlanningError for the Infeasible category, FfplanError otherwise.
+inline PyObject* error_type(ErrorCode c) {
+  return ffplan::category(c) == ffplan::ErrorCategory::Infeasible ? g_planning_error : g_ffplan_error;
+}
+
 // Raises `type` with message `msg` for a code (no component information).
 [[noreturn]] inline void raise_core(PyObject* type, ErrorCode code, const std::string& msg) {
   raise_status(type, ffplan::Status::error(code, ""), msg);

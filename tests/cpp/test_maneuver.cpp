@@ -33,7 +33,8 @@ ffplan::ManeuverRequest<double> request_to(double theta0_fin, double range_deg, 
 
 // theta0 at the end of the maneuver by RK4 on zero angular momentum written from body positions
 // (support.hpp), driven by the maneuver's sampled joint motion q(t), q_dot(t) only.
-double theta0_first_principles(const Params& p, const ffplan::Maneuver<double>& m, int steps_per_segment) {
+template <class MT>
+double theta0_first_principles(const Params& p, const MT& m, int steps_per_segment) {
   auto rate = [&](double t, double th0) {
     const auto st = ffplan::evaluate(m, t).value;
     const Vec3 th = absolute(th0, st.q);
@@ -56,7 +57,8 @@ double theta0_first_principles(const Params& p, const ffplan::Maneuver<double>& 
 double wrap_pi(double x) { return std::remainder(x, 2 * kPi); }
 
 // Everything a maneuver must satisfy, from independent computations.
-void check_maneuver(const Params& p, const ffplan::ManeuverRequest<double>& rq, const ffplan::Maneuver<double>& m,
+template <class MT>
+void check_maneuver(const Params& p, const ffplan::ManeuverRequest<double>& rq, const MT& m,
                     const ffplan::ManeuverReport<double>& rep, bool integrate) {
   REQUIRE(m.valid);
   REQUIRE(m.n >= 1);
@@ -255,6 +257,12 @@ TEST_CASE("maneuver: refusals name what blocks", "[maneuver][errors]") {
   const auto r = ffplan::plan_maneuver(ffplan::make_model(off).value, request_to(50 * kDeg, 170.0));
   REQUIRE(r.code() == ErrorCode::MethodInvalid);
   REQUIRE(std::string(r.message()).find("CM mount") != std::string::npos);
+  static ffplan::GeneralManeuver<double> g;
+  REQUIRE(ffplan::plan_maneuver_general(model, request_to(50 * kDeg, 170.0), g).code == ErrorCode::MethodInvalid);
+  auto rq5 = request_to(50 * kDeg, 170.0);
+  rq5.max_segments = 5;  // the offset mount's budget is 4
+  REQUIRE(ffplan::plan_maneuver_general(ffplan::make_model(off).value, rq5, g).code == ErrorCode::OptionInvalid);
+  REQUIRE_FALSE(g.valid);
 }
 
 TEST_CASE("maneuver: a given total T is split over the segments; default pace is the paper's", "[maneuver]") {
@@ -281,4 +289,140 @@ TEST_CASE("maneuver: a given total T is split over the segments; default pace is
   ffplan::Plan<double> two[2] = {m1.value.seg[0], m1.value.seg[0]};
   REQUIRE(ffplan::assemble_maneuver(two, 2).code() == ErrorCode::OptionInvalid);
   REQUIRE(ffplan::evaluate(ffplan::Maneuver<double>{}, 0.0).code() == ErrorCode::PlanInvalid);
+}
+
+namespace {
+
+// The largest |tau_j| / tau_max and |q_dot_j| / q_dot_max of a maneuver-like object on a 1 kHz grid, the torques
+// from the Lagrangian of first principles (support.hpp), not from the code under test.
+template <class MT>
+std::pair<double, double> usage_1khz(const Params& p, const MT& m, const ffplan::Limits<double>& L) {
+  double ut = 0, ur = 0;
+  const int N = static_cast<int>(m.T * 1000.0);
+  for (int i = 0; i <= N; ++i) {
+    const auto st = ffplan::evaluate(m, m.T * i / N).value;
+    const Vec2 tau = torques_lagrange(p, st.q, st.q_dot, st.q_ddot);
+    for (int j = 0; j < 2; ++j) {
+      ut = std::max(ut, std::fabs(tau(j)) / L.tau_max(j));
+      ur = std::max(ur, std::fabs(st.q_dot(j)) / L.q_dot_max(j));
+    }
+  }
+  return {ut, ur};
+}
+
+}  // namespace
+
+TEST_CASE("maneuver: limits give each segment its minimum duration; re-timing keeps the path", "[maneuver][limits]") {
+  const Params p = Params::paper_example();
+  const auto model = ffplan::make_model(p).value;
+  ffplan::Limits<double> L;
+  L.tau_max = Vec2(1.0, 1.0);  // the issue's example bounds
+  L.q_dot_max = Vec2(0.5, 0.5);
+  L.q_lo = Vec2::Constant(-170 * kDeg);
+  L.q_hi = Vec2::Constant(170 * kDeg);
+  auto rq = request_to(100 * kDeg, 1e9);  // no q_range of its own: the limits' ranges hold
+  rq.use_limits = true;
+  rq.limits = L;
+  ffplan::ManeuverReport<double> rep;
+  const auto m = ffplan::plan_maneuver(model, rq, &rep);
+  REQUIRE(m.ok());
+  REQUIRE(m.value.has_limits);
+  rq.q_lo = L.q_lo;
+  rq.q_hi = L.q_hi;
+  check_maneuver(p, rq, m.value, rep, true);
+  // Every bound held at 1 kHz (first-principles torques), and one of them reached in every segment: shorter
+  // durations would break it (the scaling laws: rates ~ 1/T, torques ~ 1/T^2).
+  const auto u = usage_1khz(p, m.value, L);
+  CHECK(u.first <= 1 + 1e-4);
+  CHECK(u.second <= 1 + 1e-9);
+  for (int i = 0; i < m.value.n; ++i) {
+    const auto& s = m.value.seg[i];
+    double ut = 0, ur = 0;
+    for (int k = 0; k <= 2000; ++k) {
+      const auto st = ffplan::evaluate(s, s.T * k / 2000).value;
+      const Vec2 tau = torques_lagrange(p, st.q, st.q_dot, st.q_ddot);
+      for (int j = 0; j < 2; ++j) {
+        ut = std::max(ut, std::fabs(tau(j)) / L.tau_max(j));
+        ur = std::max(ur, std::fabs(st.q_dot(j)) / L.q_dot_max(j));
+      }
+    }
+    INFO("segment " << i << ": torque usage " << ut << ", rate usage " << ur);
+    CHECK(std::max(ut, ur) > 0.999);
+    CHECK(m.value.usage[i] == 1.0);
+    CHECK((m.value.active[i].kind == ffplan::BoundKind::Torque || m.value.active[i].kind == ffplan::BoundKind::Rate));
+  }
+  // A total T: the same paths, scaled; below the sum of the minimum durations it is refused.
+  auto rqT = rq;
+  rqT.T = 2 * m.value.T;
+  const auto m2 = ffplan::plan_maneuver(model, rqT);
+  REQUIRE(m2.ok());
+  CHECK(m2.value.T == Approx(2 * m.value.T).epsilon(1e-9));
+  rqT.T = 0.5 * m.value.T;
+  CHECK(ffplan::plan_maneuver(model, rqT).code() == ErrorCode::DurationInvalid);
+  // Re-timed: time-optimal, smooth and quintic; the final attitude unchanged to 1e-10, CVODE on the re-timed motion.
+  static ffplan::ToppWorkspace<double> ws;
+  static ffplan::RetimedManeuver<ffplan::Plan<double>> r;
+  double T_of[3] = {0, 0, 0};
+  const ffplan::TimingMethod methods[3] = {ffplan::TimingMethod::Quintic, ffplan::TimingMethod::TimeOptimal,
+                                           ffplan::TimingMethod::Smooth};
+  for (int k = 0; k < 3; ++k) {
+    REQUIRE(ffplan::retime_maneuver(m.value, L, methods[k], ws, r).ok());
+    T_of[k] = r.T;
+    const auto end = ffplan::evaluate(r, r.T).value;
+    CHECK(std::fabs(end.theta(0) - m.value.theta_fin(0)) < 1e-10);
+    for (int i = 0; i <= r.n; ++i) CHECK(ffplan::evaluate(r, r.t0[i]).value.theta_dot.cwiseAbs().maxCoeff() < 1e-9);
+    const auto uu = usage_1khz(p, r, L);
+    CHECK(uu.first <= 1 + 1e-3);
+    CHECK(uu.second <= 1 + 1e-6);
+    ffplan::VerifyOptions vo;
+    vo.rtol = 1e-12;
+    vo.atol = 1e-14;
+    vo.max_steps = 4000000;
+    const auto vc = ffplan::verify_attitude(r, vo);
+    REQUIRE(vc.ok());
+    CHECK(vc.value.goal_error < 1e-8);
+    std::printf("  retimed %s: T = %.2f s, CVODE goal error %.2e rad\n", ffplan::to_string(methods[k]), r.T,
+                vc.value.goal_error);
+  }
+  CHECK(T_of[0] == Approx(m.value.T).epsilon(1e-12));  // quintic re-timing = the minimum durations
+  CHECK(T_of[1] < T_of[0]);                              // the time-optimal law is faster than the quintic
+  CHECK(T_of[2] > T_of[1]);                              // and smoothing costs time
+  std::printf("  %d segments: minimum-T quintic %.2f s, time-optimal %.2f s, smooth %.2f s\n", m.value.n, T_of[0],
+              T_of[1], T_of[2]);
+}
+
+TEST_CASE("maneuver: the offset mount, beyond the one-segment set, verified end to end", "[maneuver][general]") {
+  Params p = Params::paper_example();
+  p.r(0) = 0.5;  // Table 1 with the arm mounted 0.5 m from the spacecraft CM
+  const auto model = ffplan::make_model(p).value;
+  const Vec2 pose(30 * kDeg, 90 * kDeg);
+  static ffplan::GeneralManeuver<double> m;
+  int planned = 0;
+  for (double deg : {0.0, 15.0, 30.0}) {
+    ffplan::ManeuverRequest<double> rq;
+    rq.theta_in = absolute(10 * kDeg, pose);
+    rq.theta_fin = absolute(deg * kDeg, pose);  // the arm back in its start pose
+    rq.q_lo = Vec2::Constant(-170 * kDeg);
+    rq.q_hi = Vec2::Constant(170 * kDeg);
+    ffplan::ManeuverReport<double> rep;
+    const auto st = ffplan::plan_maneuver_general(model, rq, m, &rep);
+    INFO("theta0_fin = " << deg << " deg: " << st.message);
+    if (!st) {
+      REQUIRE((st.code == ErrorCode::SegmentBudget || st.code == ErrorCode::JointRangeViolated));
+      continue;
+    }
+    ++planned;
+    // One segment of the general-mount planner cannot end there (its reachable set for the goal's arm angles,
+    // general_reachability.hpp, excludes the goal's attitude).
+    const auto one = ffplan::reachable_attitudes_general(p, rq.theta_in, rq.theta_fin(1), rq.theta_fin(2),
+                                                         ffplan::B4Bounds<double>::unbounded());
+    REQUIRE(one.ok());
+    for (int i = 0; i < one.value.n; ++i)
+      CHECK_FALSE((rq.theta_fin(0) > one.value.ok[i].lo && rq.theta_fin(0) < one.value.ok[i].hi));
+    for (int i = 0; i < one.value.n_v; ++i)
+      CHECK_FALSE((rq.theta_fin(0) > one.value.v[i].lo && rq.theta_fin(0) < one.value.v[i].hi));
+    REQUIRE(m.n >= 2);
+    check_maneuver(p, rq, m, rep, true);
+  }
+  REQUIRE(planned >= 2);
 }

@@ -1,7 +1,9 @@
 """Maneuvers of several segments through Python (ffplan.plan_maneuver): each maneuver ends at its goal by
 CVODE and by an independent integration (scipy's DOP853) of zero angular momentum written from the bodies'
 positions, rests at every junction, holds its joint ranges on a dense grid, never has fewer segments than
-its lower bound, pickles, and is accepted by verify_attitude and simulate. Refusals carry their code."""
+its lower bound, pickles, and is accepted by verify_attitude and simulate. Under limits every bound holds at
+1 kHz with first-principles torques (limits_reference.torques_fp); re-timing leaves the final attitude where
+it was. Offset-mount maneuvers (r0 > 0) reach attitudes no single segment reaches. Refusals carry their code."""
 from __future__ import annotations
 
 import copy
@@ -12,6 +14,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import ffplan
+from limits_reference import torques_fp
 
 D = np.radians
 START = D([10, 40, 45])  # Section IV; q = (30, 5) deg
@@ -138,9 +141,8 @@ def test_maneuver_refusals(p):
         ffplan.plan_maneuver(p, START, goal(10.0), q_range=D([[-20, 20], [-170, 170]]))
     assert e.value.code == ffplan.ErrorCode.GoalOutsideJointRange and "q1" in str(e.value)
     off = ffplan.SystemParams(p.m, p.I, p.l, [0.5, 0.5, 0.5])
-    with pytest.raises(ffplan.PlanningError) as e:
-        ffplan.plan_maneuver(off, START, goal(10.0))
-    assert e.value.code == ffplan.ErrorCode.MethodInvalid
+    with pytest.raises(ValueError, match="offset mount"):
+        ffplan.plan_maneuver(off, START, goal(10.0), max_segments=5)
     mirror = np.array([0.0, D(30), D(25)])  # q2 = -5 deg: the other branch
     with pytest.raises(ffplan.PlanningError) as e:
         ffplan.plan_maneuver(p, START, mirror)
@@ -151,3 +153,119 @@ def test_maneuver_refusals(p):
             ffplan.plan_maneuver(p, START, goal(10.0), **bad)
     with pytest.raises(TypeError):
         ffplan.verify_attitude("not a plan")
+
+
+LIMITS = ffplan.Limits(tau_max=(1.0, 1.0), q_dot_max=(0.5, 0.5), q_range=D([[-170, 170], [-170, 170]]))
+
+
+def usage_1khz(p, man, limits):
+    """Largest |tau_j| / tau_max_j and |q_dot_j| / q_dot_max_j on a 1 kHz grid, torques from first principles."""
+    s = man.sample(np.linspace(0.0, man.T, int(man.T * 1000) + 1))
+    tau = torques_fp(p, s.q, s.q_dot, s.q_ddot)
+    return (np.abs(tau) / np.array(limits.tau_max)).max(), (np.abs(s.q_dot) / np.array(limits.q_dot_max)).max()
+
+
+def check_rest_and_end(man, theta_fin):
+    junction = man.sample(man.segment_times)
+    assert np.abs(junction.theta_dot).max() < 1e-9
+    np.testing.assert_allclose(man.sample(man.T).theta, theta_fin, atol=1e-9)
+
+
+def test_maneuver_under_limits_minimum_durations(p):
+    man = ffplan.plan_maneuver(p, START, goal(100.0), max_segments=8, limits=LIMITS)  # q_range from the limits
+    assert man.limits == LIMITS and len(man.active) == len(man)
+    check_rest_and_end(man, man.theta_fin)
+    traj = man.sample(np.linspace(0, man.T, 40001))
+    assert traj.q.min() >= -D(170) - 1e-9 and traj.q.max() <= D(170) + 1e-9
+    ut, ur = usage_1khz(p, man, LIMITS)
+    assert ut <= 1 + 1e-4 and ur <= 1 + 1e-9
+    # Each segment reaches a bound (a shorter duration would break it); the reported one.
+    for i, a in enumerate(man.active):
+        t0, t1 = man.segment_times[i], man.segment_times[i + 1]
+        s = man.sample(np.linspace(t0, t1, 4001))
+        tau = torques_fp(p, s.q, s.q_dot, s.q_ddot)
+        used = {"torque": np.abs(tau[:, a.joint]).max() / LIMITS.tau_max[a.joint],
+                "rate": np.abs(s.q_dot[:, a.joint]).max() / LIMITS.q_dot_max[a.joint]}[a.kind]
+        assert used == pytest.approx(1.0, abs=1e-4) and a.usage == 1.0 and t0 <= a.t_start <= t1
+    assert ffplan.verify_attitude(man, rtol=1e-12, atol=1e-14, max_steps=2_000_000).goal_error < 1e-8
+    assert abs(theta0_independent(p, man) - man.theta_fin[0]) < 1e-7
+    # A total T scales the minimum durations; below their sum it is refused.
+    slower = ffplan.plan_maneuver(p, START, goal(100.0), max_segments=8, limits=LIMITS, T=1.5 * man.T)
+    assert slower.T == pytest.approx(1.5 * man.T, rel=1e-12)
+    assert all(a.usage < 1 for a in slower.active)
+    with pytest.raises(ffplan.PlanningError) as e:
+        ffplan.plan_maneuver(p, START, goal(100.0), max_segments=8, limits=LIMITS, T=0.5 * man.T)
+    assert e.value.code == ffplan.ErrorCode.DurationInvalid
+    with pytest.raises(TypeError):
+        ffplan.plan_maneuver(p, START, goal(100.0), limits=(1.0, 0.5))
+
+
+@pytest.mark.parametrize("method", ["quintic", "time_optimal", "smooth"])
+def test_retime_maneuver_keeps_the_attitude(p, method):
+    man = ffplan.plan_maneuver(p, START, goal(100.0), max_segments=8, limits=LIMITS)
+    r = ffplan.retime(man, LIMITS, method=method)
+    assert isinstance(r, ffplan.RetimedManeuver) and len(r) == len(man) and r.method == method
+    np.testing.assert_array_equal(r.waypoints, man.waypoints)
+    assert abs(r.sample(r.T).theta[0] - man.theta_fin[0]) < 1e-10  # re-timing does not move the end
+    check_rest_and_end(r, man.theta_fin)
+    assert r.T == pytest.approx(r.segment_durations.sum(), rel=1e-12)
+    ut, ur = usage_1khz(p, r, LIMITS)
+    assert ut <= 1 + 1e-3 and ur <= 1 + 1e-6
+    assert max(ut, ur) > 0.999  # the law uses its bounds
+    if method == "quintic":
+        assert r.T == pytest.approx(man.T, rel=1e-12)
+    else:
+        assert r.T < man.T  # faster than the minimum-duration quintic
+    assert [a.kind for a in r.active] and all(a.usage == 1.0 for a in r.active)
+    chk = ffplan.verify_attitude(r, rtol=1e-12, atol=1e-14, max_steps=4_000_000)
+    assert chk.goal_error < 1e-8
+    assert abs(theta0_independent(p, r) - man.theta_fin[0]) < 1e-7
+    back = pickle.loads(pickle.dumps(r))
+    assert back.T == r.T and back.method == method
+    sim = ffplan.simulate(p, r, full_model=False)
+    assert sim.final_attitude_error < 1e-5
+    with pytest.raises(ValueError):
+        ffplan.retime(man, LIMITS, method="fastest")
+
+
+POSE = D([30, 90])
+
+
+def offset_goal(theta0_deg):
+    th0 = D(theta0_deg)
+    return np.array([th0, th0 + POSE[0], th0 + POSE[0] + POSE[1]])
+
+
+def test_offset_mount_maneuver_beyond_one_segment(p):
+    off = ffplan.SystemParams(p.m, p.I, p.l, [0.5, p.r[1], p.r[2]])  # Table 1, arm 0.5 m from the spacecraft CM
+    start = offset_goal(10.0)
+    planned = 0
+    for deg in (0.0, 15.0):
+        g = offset_goal(deg)
+        try:
+            man = ffplan.plan_maneuver(off, start, g, q_range=R170, max_segments=4)
+        except ffplan.PlanningError as e:
+            assert e.code in (ffplan.ErrorCode.SegmentBudget, ffplan.ErrorCode.JointRangeViolated)
+            continue
+        planned += 1
+        assert man.mount == "offset" and all(isinstance(s, ffplan.GeneralPlan) for s in man.segments)
+        assert man.lower_bound_segments <= len(man) <= 4
+        # No single segment of the general-mount planner ends there (the arm back in its pose).
+        one = ffplan.reachable_attitudes(off, start, g[1], g[2], b4_bounds=None)
+        if one is not None:
+            for iv in list(one.intervals) + list(one.v_intervals):
+                assert not iv.lo < g[0] < iv.hi
+        check_rest_and_end(man, g)
+        traj = man.sample(np.linspace(0, man.T, 4001))
+        assert traj.q.min() >= -D(170) - 1e-9 and traj.q.max() <= D(170) + 1e-9
+        assert ffplan.verify_attitude(man, rtol=1e-12, atol=1e-14, max_steps=2_000_000).goal_error < 1e-8
+        assert abs(theta0_independent(off, man) - g[0]) < 1e-7
+        back = pickle.loads(pickle.dumps(man))
+        np.testing.assert_array_equal(back.waypoints, man.waypoints)
+        # Under limits, re-timed: the end does not move, the bounds hold.
+        lim = ffplan.Limits(tau_max=(1.0, 1.0), q_dot_max=(0.5, 0.5))
+        r = ffplan.retime(man, lim, method="time_optimal")
+        assert abs(r.sample(r.T).theta[0] - g[0]) < 1e-10
+        ut, ur = usage_1khz(off, r, lim)
+        assert ut <= 1 + 1e-3 and ur <= 1 + 1e-6
+    assert planned >= 1
