@@ -1036,6 +1036,10 @@ struct GeneralSearch {
   bool vok[kAll][kAll] = {}, fok[kAll][kAll] = {};
   Scalar v[kAll][kAll][2] = {}, f[kAll][kAll][2] = {};
 
+  void reset() {  // forget every interval (no temporary copy of the tables)
+    for (int i = 0; i < kAll; ++i)
+      for (int j = 0; j < kAll; ++j) vdone[i][j] = fdone[i][j] = 0;
+  }
   bool vdomain(const GeneralCoefficients<Scalar>& c, int i, int j, Scalar& lo, Scalar& hi) {
     if (!vdone[i][j]) {
       vok[i][j] = i != j && general_vdomain(c, ps[i], ps[j], v[i][j][0], v[i][j][1]);
@@ -1133,10 +1137,9 @@ Status plan_maneuver_general(const Model<Scalar>& model, const ManeuverRequest<S
   const Scalar esum = c.e0 + c.e1 + c.e2;
   const Scalar vmid = (c.v_max() + c.v_min()) / Scalar(2), vhalf = (c.v_max() - c.v_min()) / Scalar(2);
 
-  // The search tables live in static storage per thread (about 20 kB) to spare the stack.
-  using GS = detail::GeneralSearch<Scalar>;
-  thread_local GS S;
-  S = GS{};
+  // The search tables live in static storage per thread (about 60 kB) to spare the stack.
+  thread_local detail::GeneralSearch<Scalar> S;
+  S.reset();
   constexpr int kS = detail::kGeneralPoses, kG = detail::kGeneralPoses + 1;
   Scalar mid, half;
   detail::h_band(br, rq.q_lo(1), rq.q_hi(1), mid, half);

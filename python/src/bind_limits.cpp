@@ -498,13 +498,24 @@ void bind_limits(py::module_& m) {
 
   m.def("retime", &retime_any, "plan"_a, "limits"_a, "method"_a = "time_optimal", "n_knots"_a = ffplan::kMaxToppKnots,
         "window"_a = py::none(),
-        "The same geometric path with a new time law under `limits` (the final attitude does not change: the\n"
-        "momentum constraint of Eq. 4 does not involve time). method='time_optimal': the fastest rest-to-rest law\n"
-        "by the reachability analysis of TOPP-RA on n_knots (2..1001) knots placed by the rate-limited traversal\n"
-        "time; torques of Eq. 1 and accelerations are bang-bang. method='smooth': that law averaged over `window`\n"
-        "s (None: 5 % of its duration) and rescaled: continuous torques, bounded jerk, a little slower.\n"
-        "method='quintic': the minimum-duration quintic of Eq. 17a (as minimum_duration()). Returns a RetimedPlan.\n"
-        "Raises PlanningError (JointRangeViolated: the path leaves a joint range, with the joint, time and value;\n"
-        "RetimingStalled) or ValueError for bad arguments.");
+        "The same geometric path with a new time law under `limits`.\n\n"
+        "The final attitude does not change: the momentum constraint of Eq. 4 does not involve time.\n"
+        "method='time_optimal': the fastest rest-to-rest law by the reachability analysis of TOPP-RA on n_knots knots\n"
+        "placed by the rate-limited traversal time; torques of Eq. 1 and accelerations are bang-bang.\n"
+        "method='smooth': that law averaged over `window` s and rescaled: continuous torques, bounded jerk, a little\n"
+        "slower. method='quintic': the minimum-duration quintic of Eq. 17a (as minimum_duration()). A Maneuver gets\n"
+        "every segment re-timed with the method (rest at every junction).\n\n"
+        "Parameters\n----------\n"
+        "plan : Plan or Maneuver\n    The path to re-time (a Plan of the CM planner, or a Maneuver of either mount).\n"
+        "limits : Limits\n    Torque, rate (and acceleration) bounds; joint ranges are checked on the path.\n"
+        "method : str, default 'time_optimal'\n    'time_optimal', 'smooth' or 'quintic'.\n"
+        "n_knots : int, default 1001\n    Knots of the time-optimal grid (per segment for a Maneuver), 2..1001.\n"
+        "window : float, optional\n    Smoothing window of 'smooth', s (None: 5 % of the time-optimal duration).\n\n"
+        "Returns\n-------\nRetimedPlan or RetimedManeuver\n    Plan-like (T, sample(t)); verify_attitude and simulate accept it.\n\n"
+        "Raises\n------\nPlanningError\n    JointRangeViolated (the path leaves a joint range: joint, time and value; for a\n"
+        "    Maneuver also the segment), RetimingStalled.\n"
+        "FfplanError\n    LimitsInvalid.\n"
+        "ValueError\n    Bad method, n_knots or window.\n"
+        "TypeError\n    plan is neither a Plan nor a Maneuver.");
 
 }
