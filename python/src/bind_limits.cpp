@@ -320,7 +320,7 @@ py::array_t<double> map_values(py::object x_obj, const char* name, F f) {
   return out;
 }
 
-py::array_t<double> law_array(const RetimedPy& R, const double* x, int n, double scale) {
+py::array_t<double> law_array(const RetimedPy& /*R*/, const double* x, int n, double scale) {
   py::array_t<double> out(n);
   for (int i = 0; i < n; ++i) out.mutable_data()[i] = x[i] * scale;
   return out;
