@@ -80,6 +80,7 @@ from ._core import (
     spacecraft_rate,
     transform_forward,
     transform_inverse,
+    Verifier,
     verify_attitude,
 )
 from .analysis import SensitivityRecord, sensitivity
@@ -137,6 +138,7 @@ __all__ = [
     "spacecraft_rate",
     "transform_forward",
     "transform_inverse",
+    "Verifier",
     "verify_attitude",
     "__version__",
 ]

@@ -330,7 +330,11 @@ def plan(
     min_margin: float = 0.0,
     limits: Limits | None = None,
 ) -> Plan | GeneralPlan:
-    """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError."""
+    """Eqs. 28-31 (r0 = 0: a Plan); r0 > 0 or method='numeric': a GeneralPlan; raises PlanningError.
+
+    With limits having q_range and b4=None (r0 = 0), the shape of largest margin whose path keeps q1, q2 in range
+    (JointRangeViolated with the joint, time and value when none does); other plans are checked against q_range.
+    """
 def verify_attitude(
     params: SystemParams | Plan | GeneralPlan | Maneuver | RetimedPlan | RetimedManeuver,
     plan: Plan | GeneralPlan | Maneuver | RetimedPlan | RetimedManeuver | None = None,
@@ -340,6 +344,28 @@ def verify_attitude(
     max_steps: int = 200000,
 ) -> AttitudeCheck:
     """CVODE on zero momentum (Eq. 3) along the plan: verify_attitude(plan) or verify_attitude(params, plan)."""
+
+class Verifier:
+    """A reusable attitude check (verify_attitude) whose CVODE memory is kept between calls."""
+    def __init__(
+        self,
+        params: SystemParams,
+        rtol: float = 1e-10,
+        atol: float = 1e-12,
+        n_check: int = 1001,
+        max_steps: int = 200000,
+    ) -> None: ...
+    @property
+    def params(self) -> SystemParams: ...
+    @property
+    def rtol(self) -> float: ...
+    @property
+    def atol(self) -> float: ...
+    @property
+    def n_check(self) -> int: ...
+    @property
+    def max_steps(self) -> int: ...
+    def verify(self, plan: Plan | GeneralPlan | RetimedPlan | Maneuver) -> AttitudeCheck: ...
 
 class ActiveConstraint:
     """The constraint active at an interval end: 'h=+1', 'h=-1' (Eq. 27 at w), 'b4_min', 'b4_max' or 'none'."""
