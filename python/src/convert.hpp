@@ -51,9 +51,9 @@ FFPLAN_PY_TYPED(OptLimits, "ffplan.Limits | None")
 FFPLAN_PY_TYPED(OptRanges, "tuple[tuple[float, float], tuple[float, float]] | None")
 FFPLAN_PY_TYPED(PlanArg, "ffplan.Plan")
 FFPLAN_PY_TYPED(MethodName, "typing.Literal['auto', 'analytic', 'numeric']")
-FFPLAN_PY_TYPED(PlanLike, "ffplan.Plan | ffplan.GeneralPlan | ffplan.Maneuver | ffplan.RetimedPlan")
-FFPLAN_PY_TYPED(OptPlanLike, "ffplan.Plan | ffplan.GeneralPlan | ffplan.Maneuver | ffplan.RetimedPlan | None")
-FFPLAN_PY_TYPED(ParamsOrPlanLike, "ffplan.SystemParams | ffplan.Plan | ffplan.GeneralPlan | ffplan.Maneuver | ffplan.RetimedPlan")
+FFPLAN_PY_TYPED(PlanLike, "ffplan.Plan | ffplan.GeneralPlan | ffplan.Maneuver | ffplan.RetimedPlan | ffplan.RetimedManeuver")
+FFPLAN_PY_TYPED(OptPlanLike, "ffplan.Plan | ffplan.GeneralPlan | ffplan.Maneuver | ffplan.RetimedPlan | ffplan.RetimedManeuver | None")
+FFPLAN_PY_TYPED(ParamsOrPlanLike, "ffplan.SystemParams | ffplan.Plan | ffplan.GeneralPlan | ffplan.Maneuver | ffplan.RetimedPlan | ffplan.RetimedManeuver")
 // return types
 FFPLAN_PY_TYPED(FloatOrArray, "float | numpy.typing.NDArray[numpy.float64]")
 FFPLAN_PY_TYPED(FloatArray, "numpy.typing.NDArray[numpy.float64]")
@@ -61,6 +61,8 @@ FFPLAN_PY_TYPED(UvwResult, "tuple[float, float, float] | tuple[numpy.typing.NDAr
                            "numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]")
 FFPLAN_PY_TYPED(PlanResult, "ffplan.Plan | ffplan.GeneralPlan")
 FFPLAN_PY_TYPED(ManeuverResult, "ffplan.Maneuver")
+FFPLAN_PY_TYPED(PlanOrManeuver, "ffplan.Plan | ffplan.Maneuver")
+FFPLAN_PY_TYPED(RetimeResult, "ffplan.RetimedPlan | ffplan.RetimedManeuver")
 FFPLAN_PY_TYPED(B4Result, "ffplan.Interval | ffplan.GeneralB4Interval | None")
 FFPLAN_PY_TYPED(ReachResult, "ffplan.Reachability | ffplan.GeneralReachability | None")
 #undef FFPLAN_PY_TYPED
@@ -136,6 +138,11 @@ inline bool is_param_error(ErrorCode c) {
   exc.attr("index") = index;
   PyErr_SetObject(type, exc.ptr());
   throw py::error_already_set();
+}
+
+/// The exception type of a core code: PlanningError for the Infeasible category, FfplanError otherwise.
+inline PyObject* error_type(ErrorCode c) {
+  return ffplan::category(c) == ffplan::ErrorCategory::Infeasible ? g_planning_error : g_ffplan_error;
 }
 
 // Raises `type` with message `msg` for a code (no component information).

@@ -156,30 +156,20 @@ def plan_segments(m: Maneuver, *, option: str = "[maneuver] max_segments"):
         A refusal (exit 3 infeasible, 2 bad input) naming the bound that blocks.
     """
     kw = {"q_range": q_range_array(m.q_range), "max_segments": m.max_segments, "T": m.T, "wrap": m.wrap}
-    with_limits = m.limits is not None and core_takes_limits()
-    if with_limits:
-        kw["limits"] = m.limits
+    if m.limits is not None:
+        kw["limits"] = m.limits  # T = None: each segment's shortest quintic within the bounds
     try:
-        man = _core.plan_maneuver(m.params, m.theta_in, m.theta_fin, **kw)
+        return _core.plan_maneuver(m.params, m.theta_in, m.theta_fin, **kw)
+    except _core.FfplanError as e:
+        if m.limits is None or m.T is None or e.code != _core.ErrorCode.DurationInvalid:
+            raise refusal(m, e, option=option) from None
+    try:  # the given T is too short for the bounds: say how short the shortest is
+        shortest = _core.plan_maneuver(m.params, m.theta_in, m.theta_fin, **{**kw, "T": None}).T
     except _core.FfplanError as e:
         raise refusal(m, e, option=option) from None
-    if m.limits is None or with_limits:
-        return man
-    # this core plans maneuvers without actuator limits: each segment's shortest quintic (minimum_duration) gives the
-    # factor by which the proportional split must be slowed down or sped up (torques scale as 1/T^2, rates as 1/T)
-    for _ in range(3):
-        need = slowdown(m, man)
-        if need <= 1.0 + 1e-9 and (m.T is not None or need >= 1.0 - 1e-9):
-            return man
-        if m.T is not None:
-            raise Fail(f"{m.source}: [timing] T_s = {m.T:g} is shorter than the shortest maneuver within [limits] "
-                       f"(segments in proportion to their joint travel), {man.T * need:.6g} s (omit T_s for it)",
-                       EXIT_UNPLANNABLE, error_code="DurationInvalid", category="Infeasible")
-        try:
-            man = _core.plan_maneuver(m.params, m.theta_in, m.theta_fin, **{**kw, "T": man.T * need * (1 + 1e-9)})
-        except _core.FfplanError as e:
-            raise refusal(m, e, option=option) from None
-    return man
+    raise Fail(f"{m.source}: [timing] T_s = {m.T:g} is shorter than the shortest maneuver within [limits] "
+               f"(each segment's shortest quintic), {shortest:.6g} s (omit T_s for it)",
+               EXIT_UNPLANNABLE, error_code="DurationInvalid", category="Infeasible")
 
 
 def slowdown(m: Maneuver, man) -> float:
