@@ -164,6 +164,7 @@ struct Fixture {
   RetimedPlan<GeneralPlan<S>> rg{};
   ManeuverRequest<S> mrq{};      // the paper's start to theta0 = 97 deg with the arm back in its start pose, |q| <= 170 deg
   Maneuver<S> maneuver{};
+  RetimedManeuver<Plan<S>> rman{};  // the maneuver re-timed (static, like the workspace: tens of kB per segment)
 };
 
 template <class S>
@@ -352,6 +353,19 @@ std::vector<Case> cases() {
          return evaluate(m, m.T / S(3)).ok() && evaluate(m, m.T).ok() && assemble_maneuver(m.seg, m.n).ok() &&
                 m.margin() > S(0);
        }, bool(sizeof(S) < sizeof(double))},
+      {"time_maneuver (minimum quintic per segment) + retime_maneuver (time-optimal, smooth)", [] {
+         Maneuver<S>& m = fx<S>().maneuver;
+         return time_maneuver(m, f.lim).ok() &&
+                retime_maneuver(m, f.lim, TimingMethod::TimeOptimal, fx<S>().ws, fx<S>().rman).ok() &&
+                evaluate(fx<S>().rman, fx<S>().rman.T / S(2)).ok() &&
+                retime_maneuver(m, f.lim, TimingMethod::Smooth, fx<S>().ws, fx<S>().rman).ok();
+       }, bool(sizeof(S) < sizeof(double))},
+      {"plan_maneuver under limits (use_limits)", [] {
+         ManeuverRequest<S> rq = f.mrq;
+         rq.use_limits = true;
+         rq.limits = f.lim;
+         return plan_maneuver(f.cm_model, rq).ok();
+       }, bool(sizeof(S) < sizeof(double))},
       // --- general mount point: transform, inverse, continuation ---
       {"general_coefficients", [] { return general_coefficients(f.offset).ok(); }},
       {"general_forward + transform_forward_general", [] {
@@ -377,6 +391,14 @@ std::vector<Case> double_cases() {
   using S = double;
   static const Fixture<S>& f = fx<S>();
   return {
+      {"plan_maneuver_general (offset mount, 2 segments) + evaluate", [] {
+         static GeneralManeuver<S> gm{};  // about 56 kB per segment: static
+         ManeuverRequest<S> rq = f.mrq;
+         const S deg = pi<S>() / S(180);
+         rq.theta_fin = Vector3<S>(S(20) * deg, S(50) * deg, S(55) * deg);  // 10 deg beyond the start, arm back
+         rq.max_segments = kMaxGeneralSegments;
+         return plan_maneuver_general(f.offset_model, rq, gm).ok() && gm.n >= 1 && evaluate(gm, gm.T / S(2)).ok();
+       }},
       // --- CM mount: shapes of degree 5..11 and the degree-n LP ---
       {"plan_max_margin (degree 5)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 5).ok(); }},
       {"plan_max_margin (degree 6)", [] { return plan_max_margin(f.cm, f.th_in, f.th_fin, S(10), 6).ok(); }},
