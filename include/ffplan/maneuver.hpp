@@ -114,7 +114,7 @@ Status assemble_into(ManeuverOf<SegT>& m, const SegT* segs, int n, int lower_bou
   if (n < 1 || n > kMaxSegments) return Status::error(ErrorCode::OptionInvalid, "a maneuver has 1 to 8 segments");
   for (int i = 0; i < n; ++i) {
     if (!detail::segment_valid(segs[i])) return Status::error(ErrorCode::PlanInvalid, "a segment was not made by a planner", i);
-    if (i > 0 && !((segs[i].theta_in - segs[i - 1].theta_fin).cwiseAbs().maxCoeff() <= Scalar(kGoalTolerance)))
+    if (i > 0 && !((segs[i].theta_in - segs[i - 1].theta_fin).cwiseAbs().maxCoeff() <= goal_tolerance<Scalar>()))
       return Status::error(ErrorCode::OptionInvalid, "a segment does not start where the previous one ends", i);
   }
   m.valid = false;
@@ -863,7 +863,7 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
                              "samples; allow more segments or a wider q1 range");
   // The end is the goal itself (the last segment's goal), checked once more on the assembled maneuver.
   const auto end = evaluate(best, best.T);
-  if (!end || !((end.value.theta - best.theta_fin).cwiseAbs().maxCoeff() <= Scalar(kGoalTolerance)))
+  if (!end || !((end.value.theta - best.theta_fin).cwiseAbs().maxCoeff() <= goal_tolerance<Scalar>()))
     return make_error<M>(ErrorCode::GoalMissed, "the maneuver does not end at its goal within 1e-9 rad");
   if (rq.use_limits) {
     const Status st = time_maneuver(best, rq.limits, rq.T);
@@ -1329,7 +1329,7 @@ Status plan_maneuver_general(const Model<Scalar>& model, const ManeuverRequest<S
                              "segments or wider ranges");
       }
   const auto e = evaluate(out, out.T);
-  if (!e || !((e.value.theta - out.theta_fin).cwiseAbs().maxCoeff() <= Scalar(kGoalTolerance))) {
+  if (!e || !((e.value.theta - out.theta_fin).cwiseAbs().maxCoeff() <= goal_tolerance<Scalar>())) {
     out.valid = false;
     return Status::error(ErrorCode::GoalMissed, "the maneuver does not end at its goal within 1e-9 rad");
   }

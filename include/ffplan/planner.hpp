@@ -37,6 +37,13 @@ using PlanPoly = Polynomial<Scalar, kPolyCap>;
 /// checked against its goal before it is returned (GoalMissed otherwise).
 constexpr double kGoalTolerance = 1e-9;
 
+/// The end check's tolerance for Scalar, rad: kGoalTolerance for double; float keeps about 1e-4 rad on these
+/// paths, so 1e-3 for it.
+template <class Scalar>
+constexpr Scalar goal_tolerance() {
+  return sizeof(Scalar) >= sizeof(double) ? Scalar(kGoalTolerance) : Scalar(1e-3);
+}
+
 /// The geometric path of the CM-mount planner (Eqs. 28-31), without timing: w = theta_1 runs from w_in
 /// to w_fin as s = (w - w_in) / (w_fin - w_in) runs over [0, 1], u = u_in + g_s(s), v = -du/dw, and the
 /// joints follow from the inverse transform (Eq. 26). Plain data.
@@ -282,8 +289,7 @@ Status check_endpoints(const PathT& path) {
   using Scalar = typename std::decay<decltype(path.theta_in(0))>::type;
   const Scalar e0 = (theta_of(evaluate_path(path, Scalar(0))) - path.theta_in).cwiseAbs().maxCoeff();
   const Scalar e1 = (theta_of(evaluate_path(path, Scalar(1))) - path.theta_fin).cwiseAbs().maxCoeff();
-  // float keeps about 1e-4 rad on these paths; the stated tolerance is for double.
-  const Scalar tol = sizeof(Scalar) >= sizeof(double) ? Scalar(kGoalTolerance) : Scalar(1e-3);
+  const Scalar tol = goal_tolerance<Scalar>();
   if (!(e0 <= tol) || !(e1 <= tol))
     return Status::error(ErrorCode::GoalMissed,
                          "the planned path misses its start or goal by more than 1e-9 rad (ill-conditioned parameters: "

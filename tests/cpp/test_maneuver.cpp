@@ -426,3 +426,32 @@ TEST_CASE("maneuver: the offset mount, beyond the one-segment set, verified end 
   }
   REQUIRE(planned >= 2);
 }
+
+TEST_CASE("maneuver: float plans the same number of segments as double and ends at the goal to 1e-3 rad", "[maneuver][float]") {
+  const auto rq = request_to(97 * kDeg, 170);
+  const auto md = ffplan::plan_maneuver(ffplan::make_model(Params::paper_example()).value, rq);
+  REQUIRE(md.ok());
+  ffplan::ManeuverRequest<float> rf;
+  rf.theta_in = rq.theta_in.cast<float>();
+  rf.theta_fin = rq.theta_fin.cast<float>();
+  rf.q_lo = rq.q_lo.cast<float>();
+  rf.q_hi = rq.q_hi.cast<float>();
+  rf.max_segments = rq.max_segments;
+  const auto model_f = ffplan::make_model(ffplan::SystemParams<float>::paper_example());
+  REQUIRE(model_f.ok());
+  const auto mf = ffplan::plan_maneuver(model_f.value, rf);
+  REQUIRE(mf.ok());
+  CHECK(mf.value.n == md.value.n);
+  const auto end = ffplan::evaluate(mf.value, mf.value.T);
+  REQUIRE(end.ok());
+  // the goal's attitude modulo 2 pi (wrap), the joints exactly
+  const double d0 = std::remainder(double(end.value.theta(0)) - rq.theta_fin(0), 2 * M_PI);
+  CHECK(std::fabs(d0) < 1e-3);
+  for (int j = 1; j < 3; ++j)
+    CHECK(std::fabs(std::remainder(double(end.value.theta(j)) - rq.theta_fin(j) - (double(end.value.theta(0)) - rq.theta_fin(0)), 2 * M_PI)) < 1e-3);
+  for (int i = 0; i < mf.value.n; ++i) {  // at rest at every junction
+    const auto s = ffplan::evaluate(mf.value.seg[i], mf.value.seg[i].T);
+    REQUIRE(s.ok());
+    CHECK(s.value.theta_dot.cwiseAbs().maxCoeff() < 1e-4f);
+  }
+}

@@ -231,8 +231,7 @@ bool make_fixture() {
 struct Case {
   std::string name;
   bool (*fn)();
-  // The call's result is not required, only zero allocations: float plan_maneuver (it refuses with GoalMissed:
-  // its end check uses kGoalTolerance = 1e-9 rad, which float cannot meet) and the float maneuver it feeds.
+  // When set, the call's result is not required, only zero allocations.
   bool result_optional = false;
 };
 
@@ -342,7 +341,7 @@ std::vector<Case> cases() {
          const auto m = plan_maneuver(f.cm_model, f.mrq, &rep);
          fx<S>().maneuver = m.value;
          return m.ok() && m.value.n >= 2 && rep.candidates > 0;
-       }, bool(sizeof(S) < sizeof(double))},
+       }},
       {"plan_maneuver (refused: SegmentBudget)", [] {
          ManeuverRequest<S> rq = f.mrq;
          rq.max_segments = 1;
@@ -352,20 +351,20 @@ std::vector<Case> cases() {
          const Maneuver<S>& m = f.maneuver;
          return evaluate(m, m.T / S(3)).ok() && evaluate(m, m.T).ok() && assemble_maneuver(m.seg, m.n).ok() &&
                 m.margin() > S(0);
-       }, bool(sizeof(S) < sizeof(double))},
+       }},
       {"time_maneuver (minimum quintic per segment) + retime_maneuver (time-optimal, smooth)", [] {
          Maneuver<S>& m = fx<S>().maneuver;
          return time_maneuver(m, f.lim).ok() &&
                 retime_maneuver(m, f.lim, TimingMethod::TimeOptimal, fx<S>().ws, fx<S>().rman).ok() &&
                 evaluate(fx<S>().rman, fx<S>().rman.T / S(2)).ok() &&
                 retime_maneuver(m, f.lim, TimingMethod::Smooth, fx<S>().ws, fx<S>().rman).ok();
-       }, bool(sizeof(S) < sizeof(double))},
+       }},
       {"plan_maneuver under limits (use_limits)", [] {
          ManeuverRequest<S> rq = f.mrq;
          rq.use_limits = true;
          rq.limits = f.lim;
          return plan_maneuver(f.cm_model, rq).ok();
-       }, bool(sizeof(S) < sizeof(double))},
+       }},
       // --- general mount point: transform, inverse, continuation ---
       {"general_coefficients", [] { return general_coefficients(f.offset).ok(); }},
       {"general_forward + transform_forward_general", [] {
