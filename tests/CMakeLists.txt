@@ -53,7 +53,7 @@ ffplan_add_test(test_planner VERIFY SOURCES cpp/test_planner.cpp)
 ffplan_add_test(test_errors VERIFY SOURCES cpp/test_errors.cpp)
 ffplan_add_test(test_float VERIFY SOURCES cpp/test_float.cpp)
 ffplan_add_test(test_general_transform SOURCES cpp/test_general_transform.cpp)
-ffplan_add_test(test_bounded SOURCES cpp/test_bounded.cpp)  # flight2 (#14): bounded work, counted by FFPLAN_WORK_HOOK
+ffplan_add_test(test_bounded SOURCES cpp/test_bounded.cpp)  # bounded work, counted by FFPLAN_WORK_HOOK
 target_compile_definitions(test_general_transform PRIVATE FFPLAN_TEST_SEPARATE_MAIN=1)
 # margin: joint ranges in the shape choice by maximum margin (brute-force grids)
 ffplan_add_test(test_margin_ranges SOURCES cpp/test_margin_ranges.cpp)

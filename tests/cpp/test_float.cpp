@@ -104,3 +104,25 @@ TEST_CASE("float: verify_attitude on the float plan agrees to a loose tolerance"
   REQUIRE(std::abs(c.value.theta0_final - (-45 * kDeg)) < 5e-4);
 }
 #endif
+
+TEST_CASE("float: the front door serves the CM mount and refuses the offset mount by code", "[float]") {
+  const auto model = ffplan::make_model(ffplan::SystemParams<float>::paper_example());
+  REQUIRE(model.ok());
+  const auto rq = ffplan::PlanRequest<float>::with_b4(kThetaInF, kThetaFinF, 10.0f, 1.0f);
+  ffplan::PlanReport<float> rep;
+  const auto r = ffplan::plan(model.value, rq, &rep);
+  REQUIRE(r.ok());
+  REQUIRE(r.value.is_cm);
+  const auto end = ffplan::evaluate(r.value.cm, 10.0f);
+  REQUIRE(end.ok());
+  CHECK((end.value.theta - kThetaFinF).cwiseAbs().maxCoeff() < 1e-5f);
+  // the same plan as the direct float planner, coefficient by coefficient
+  const auto direct = float_plan();
+  for (int i = 0; i < 5; ++i) CHECK(std::fabs(r.value.cm.b.c[i] - direct.b.c[i]) <= 1e-5f * (1.0f + std::fabs(direct.b.c[i])));
+  auto off = ffplan::SystemParams<float>::paper_example();
+  off.r(0) = 0.5f;
+  const auto model_off = ffplan::make_model(off);
+  REQUIRE(model_off.ok());
+  const auto ro = ffplan::plan(model_off.value, rq);
+  CHECK_FALSE(ro.ok());
+}
