@@ -3,6 +3,7 @@
 // checked on the resulting plans; the b4 interval of a goal, the reachable attitudes, and b4 by maximum margin.
 #pragma once
 
+#include "ffplan/work.hpp"
 #include <cmath>
 #include <limits>
 
@@ -192,6 +193,7 @@ Result<GeneralB4Interval<Scalar>> b4_interval_general(const SystemParams<Scalar>
     const bool at_v_end = (i_out < 0 || i_out >= n_samples);
     ErrorCode why = ErrorCode::Ok;
     for (int it = 0; it < 48; ++it) {
+      FFPLAN_WORK_HOOK();
       const Scalar m = in + (outb - in) / Scalar(2);
       if (m == in || m == outb) break;
       const ErrorCode e = detail::general_try(params, theta_in, theta_fin, m);
@@ -337,6 +339,7 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
     auto refine = [&](Scalar in, Scalar out, GeneralLimitAt<Scalar>& lim) {
       detail::ReachProbe<Scalar> pin = probe(in), pout = probe(out);
       for (int it = 0; it < 60; ++it) {
+        FFPLAN_WORK_HOOK();
         const Scalar m = in + (out - in) / Scalar(2);
         if (m == in || m == out) break;
         const detail::ReachProbe<Scalar> pm = probe(m);

@@ -4,6 +4,7 @@
 // Used by the reachability computations for u(w) of degree > 4 (several free coefficients).
 #pragma once
 
+#include "ffplan/work.hpp"
 #include <cmath>
 #include <limits>
 
@@ -62,6 +63,7 @@ LpStatus solve_lp(const DenseLp<Scalar, D, MaxRows>& lp, const Eigen::Matrix<Sca
       return j >= M ? Scalar(0) : lp.r(j);
     };
     for (int iter = 0;; ++iter) {
+      FFPLAN_WORK_HOOK();
       if (iter > 50 * (M + D) + 100) return LpStatus::IterationLimit;
       Vec cB;
       for (int i = 0; i < D; ++i) cB(i) = cost(basis[i]);

@@ -27,6 +27,7 @@
 // smooth); the path, hence every waypoint and the final attitude, does not change.
 #pragma once
 
+#include "ffplan/work.hpp"
 #include <cmath>
 #include <limits>
 
@@ -815,6 +816,7 @@ Result<Maneuver<Scalar>> plan_maneuver(const Model<Scalar>& model, const Maneuve
         };
         bool done = false;
         for (int it = 0; it < 6 && !done; ++it) {
+          FFPLAN_WORK_HOOK();
           place(n, pads[ip], shift);
           const bool found = detail::best_path(S, dir, path) && lam_of(path, lam) && lam > Scalar(0) && lam < Scalar(1);
           if (!found) {
@@ -1011,6 +1013,7 @@ bool general_fold_interval(const SystemParams<Scalar>& p, const GPose<Scalar>& A
   if (f_lo < 0) return false;
   auto refine = [&](Scalar in, Scalar out) {
     for (int it = 0; it < 6; ++it) {
+      FFPLAN_WORK_HOOK();
       const Scalar m = (in + out) / Scalar(2);
       if (ok(m)) in = m; else out = m;
     }

@@ -6,6 +6,7 @@
 // margin is concave (docs/limits.md, "Joint ranges and the shape choice").
 #pragma once
 
+#include "ffplan/work.hpp"
 #include <cmath>
 #include <limits>
 
@@ -211,6 +212,8 @@ Walk<Scalar> walk_to_pass(F slack, Scalar a, Scalar b, int n, bool include_b) {
   };
   auto back = [&](Scalar f, Scalar p) {  // f fails, p passes: bisection towards f
     for (int k = 0; k < kRangeBisections; ++k) {
+    FFPLAN_WORK_HOOK();
+      FFPLAN_WORK_HOOK();
       const Scalar m = f + (p - f) / Scalar(2);
       if (m == f || m == p) break;
       if (slack(m) > Scalar(0)) f = m; else p = m;
@@ -221,6 +224,7 @@ Walk<Scalar> walk_to_pass(F slack, Scalar a, Scalar b, int n, bool include_b) {
   };
   int i_least = 0;
   for (int i = 1; i <= n; ++i) {
+    FFPLAN_WORK_HOOK();
     const Scalar x = x_of(i);
     const Scalar g = slack(x);
     if (!(g > Scalar(0))) return back(x_of(i - 1), x);
@@ -236,6 +240,7 @@ Walk<Scalar> walk_to_pass(F slack, Scalar a, Scalar b, int n, bool include_b) {
   const Scalar gr = Scalar(0.6180339887498949);
   Scalar xc = hi - gr * (hi - lo), xd = lo + gr * (hi - lo), gc = slack(xc), gd = slack(xd);
   for (int k = 0; k < kRangeBisections; ++k) {
+    FFPLAN_WORK_HOOK();
     if (!(gc > Scalar(0))) return back(x_of(i_least - 1), xc);
     if (!(gd > Scalar(0))) return back(x_of(i_least - 1), xd);
     if (gc <= gd) {
@@ -563,6 +568,7 @@ Result<ShapeChoice<Scalar>> max_margin_shape_ranged(const SystemParams<Scalar>& 
   for (Scalar step = Scalar(0.125); step > Scalar(1e-7) && evals < kRangeCompassEvals;) {
     bool moved = false;
     for (int d = 0; d <= 2 * n && !moved && evals < kRangeCompassEvals; ++d) {
+      FFPLAN_WORK_HOOK();
       Scalar t[kMaxShape];
       for (int k = 0; k < kMaxShape; ++k) t[k] = cur[k];
       if (d < 2 * n) {

@@ -7,6 +7,7 @@
 // an interval, found by bisection on the concave width of that b_4 interval. No grid scan.
 #pragma once
 
+#include "ffplan/work.hpp"
 #include <cmath>
 #include <limits>
 
@@ -192,6 +193,7 @@ Scalar golden_max(F f, Scalar a, Scalar b, int iters = 100, bool* capped = nullp
   Scalar f1 = f(x1), f2 = f(x2);
   int i = 0;
   for (; i < iters; ++i) {
+    FFPLAN_WORK_HOOK();
     if (!(b - a > eps * (std::fabs(a) + std::fabs(b)) && b - a > abs_tol)) break;
     if (f1 < f2) {
       a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = f(x2);
@@ -212,6 +214,7 @@ Scalar bisect_boundary(Pred inside, Scalar a, Scalar b, bool* capped = nullptr) 
   const Scalar abs_tol = fabs(b - a) * Scalar(7.7037197775489434e-34);  // 2^-110
   int i = 0;
   for (; i < 200; ++i) {
+    FFPLAN_WORK_HOOK();
     const Scalar m = a + (b - a) / Scalar(2);
     if (m == a || m == b || !(fabs(b - a) > abs_tol)) break;
     if (inside(m)) a = m; else b = m;
@@ -234,6 +237,7 @@ Scalar boundary_root(F f, Scalar a, Scalar fa, Scalar b, bool* capped = nullptr)
   int side = 0;  // which end the last two steps replaced (Illinois)
   int i = 0;
   for (; i < 200; ++i) {
+    FFPLAN_WORK_HOOK();
     const Scalar mid = a + (b - a) / Scalar(2);
     if (mid == a || mid == b || !(fabs(b - a) > abs_tol)) break;
     Scalar m = mid;
@@ -424,6 +428,7 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
     const Scalar eps = std::numeric_limits<Scalar>::epsilon(), abs_tol = (b - a) * Scalar(1e-18);
     int it = 0;
     for (; it < 100 && !(f1 > Scalar(0)) && !(f2 > Scalar(0)); ++it) {
+      FFPLAN_WORK_HOOK();
       if (!(b - a > eps * (fabs(a) + fabs(b)) && b - a > abs_tol)) break;
       if (f1 < f2) {
         a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = width(x2);

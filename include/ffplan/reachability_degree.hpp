@@ -4,6 +4,7 @@
 // h on the whole path (range_on) adds the worst point, until no point violates. Double only.
 #pragma once
 
+#include "ffplan/work.hpp"
 #include <cmath>
 #include <limits>
 
@@ -161,6 +162,7 @@ SipResult<Scalar> solve_sip(const SipProblem<Scalar>& P, const Eigen::Matrix<Sca
   const PlanPoly<Scalar> h0 = P.h_of(z0);
   const Scalar t0 = z0(kLpDim - 1);
   for (int iter = 0; iter < 100; ++iter) {
+    FFPLAN_WORK_HOOK();
     DenseLp<Scalar, kLpDim, kLpRows> lp;
     for (int i = 0; i < np; ++i) {
       const Scalar s = pts[i];
