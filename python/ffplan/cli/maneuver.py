@@ -402,7 +402,7 @@ def print_maneuver(s: dict, title: str, files, out) -> None:
 
 
 def run_segments(m: Maneuver, out: OutputDir, args, *, title: str, option: str = "[maneuver] max_segments",
-                 rtol: float = 1e-10, atol: float = 1e-12) -> int:
+                 rtol: float = 1e-12, atol: float = 1e-14) -> int:
     """``ffplan plan`` for a maneuver: plan, check with CVODE, write the outputs, print the summary (or JSON).
 
     Parameters
@@ -444,7 +444,8 @@ def run_segments(m: Maneuver, out: OutputDir, args, *, title: str, option: str =
         raise Fail(f"{m.source}: the maneuver's margin min(1 - |h|) = {man.margin:.3g} is below [planner] min_margin "
                    f"= {m.min_margin:g}", EXIT_UNPLANNABLE, error_code="MarginTooSmall", category="Infeasible")
     try:
-        chk = _core.verify_attitude(m.params, flown, rtol=rtol, atol=atol)
+        # maneuvers fly for minutes: CVODE at rtol 1e-12 keeps the check near 1e-10 rad (1e-10 gives ~3e-8)
+        chk = _core.verify_attitude(m.params, flown, rtol=rtol, atol=atol, max_steps=2_000_000)
     except _core.FfplanError as e:
         raise core_failure(m, e, "the CVODE check") from None
     summary = maneuver_doc(m, man, flown, _Peaks(dense), chk, rtol, atol, m.limits is not None and core_takes_limits())
