@@ -176,7 +176,7 @@ Scalar q1_slack(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta
     v[1] = -q(0);
     return true;
   };
-  Peaks<Scalar, 2> pk;
+  Peaks<Scalar, 2> pk{};
   if (!refined_peaks<2>(f, Scalar(0), Scalar(1), kPeakSamples, pk)) return inf;
   const Scalar up = pk.value[0] - lim.q_hi(0), down = lim.q_lo(0) + pk.value[1];
   return up > down ? up : down;

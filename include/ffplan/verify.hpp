@@ -119,6 +119,8 @@ class OdeIntegrator {
   }
   OdeIntegrator(const OdeIntegrator&) = delete;
   OdeIntegrator& operator=(const OdeIntegrator&) = delete;
+  OdeIntegrator(OdeIntegrator&&) = delete;             ///< not movable: it owns CVODE's memory
+  OdeIntegrator& operator=(OdeIntegrator&&) = delete;  ///< not movable
 
   /// Integrates y_dot = f(t, y) from y0 at t = 0 to T with error control (opt.rtol, opt.atol) and calls
   /// observe(i, t_i, y(t_i)) at opt.n_check uniform times on [0, T] (CVODE's own interpolant between its
@@ -283,6 +285,8 @@ struct ThreadIntegrator {
   }
   ThreadIntegrator(const ThreadIntegrator&) = delete;
   ThreadIntegrator& operator=(const ThreadIntegrator&) = delete;
+  ThreadIntegrator(ThreadIntegrator&&) = delete;             ///< not movable: it owns CVODE's memory
+  ThreadIntegrator& operator=(ThreadIntegrator&&) = delete;  ///< not movable
 };
 }  // namespace detail
 
@@ -356,6 +360,7 @@ class Verifier {
     if (!probe) return forward_error<AttitudeCheck>(probe.status);
     const InertiaConstants<double> k = inertia_constants(pl.params.template cast<double>());
     using V1 = Eigen::Matrix<double, 1, 1>;
+    // cppcheck-suppress constParameter ; dy is written through Eigen's operator(), which cppcheck cannot see
     auto rhs = [&](double t, const V1&, V1& dy) {
       Vector3<double> th, thd;
       if (!detail::verify_motion(pl, t, th, thd)) return false;
@@ -414,6 +419,8 @@ struct ThreadVerifier {
   }
   ThreadVerifier(const ThreadVerifier&) = delete;
   ThreadVerifier& operator=(const ThreadVerifier&) = delete;
+  ThreadVerifier(ThreadVerifier&&) = delete;             ///< not movable: it owns CVODE's memory
+  ThreadVerifier& operator=(ThreadVerifier&&) = delete;  ///< not movable
 
  private:
   bool* busy_ = nullptr;
