@@ -14,20 +14,9 @@ from ..config import MAX_SEGMENTS, Maneuver
 from . import format as fmt
 from .common import EXIT_OK, EXIT_RUNTIME, EXIT_UNPLANNABLE, EXIT_USAGE, Fail, OutputDir, core_failure
 
-__all__ = ["core_takes_limits", "q_range_array", "plan_segments", "refusal", "run_segments"]
+__all__ = ["q_range_array", "plan_segments", "refusal", "run_segments"]
 
 _LOWER_BOUND = re.compile(r"lower bound: (\d+) segment")
-
-
-def core_takes_limits() -> bool:
-    """Whether the installed core's ``plan_maneuver`` accepts ``limits=`` (actuator limits, minimum time).
-
-    Returns
-    -------
-    bool
-        True when the signature line of ``ffplan.plan_maneuver`` names a ``limits`` argument.
-    """
-    return "limits" in (_core.plan_maneuver.__doc__ or "").split("\n", 1)[0]
 
 
 def q_range_array(q_range) -> np.ndarray | None:
@@ -239,7 +228,7 @@ def segment_docs(man) -> list[dict]:
     return docs
 
 
-def maneuver_doc(m: Maneuver, man, flown, pk, chk, rtol, atol, limits_in_core: bool) -> dict:
+def maneuver_doc(m: Maneuver, man, flown, pk, chk, rtol, atol) -> dict:
     """The JSON summary of a maneuver: the fields of a plan's summary where they apply, and the segments.
 
     Parameters
@@ -256,8 +245,6 @@ def maneuver_doc(m: Maneuver, man, flown, pk, chk, rtol, atol, limits_in_core: b
         The CVODE check.
     rtol, atol : float
         Its tolerances.
-    limits_in_core : bool
-        Whether the core applied the [limits] bounds (``plan_maneuver(limits=...)``).
 
     Returns
     -------
@@ -289,7 +276,7 @@ def maneuver_doc(m: Maneuver, man, flown, pk, chk, rtol, atol, limits_in_core: b
             "turns": turns,
             "theta_end_deg": fmt.deg(np.asarray(man.theta_fin)).tolist(),
             "margin": float(man.margin),
-            "limits_in_core": limits_in_core,
+            "limits_in_core": m.limits is not None,  # the core times maneuvers under [limits]
             "segment_list": segment_docs(man),
         },
         "peaks": {"tau_Nm": pk.tau.tolist(), "q_dot_deg_s": fmt.deg(pk.q_dot).tolist(),
@@ -367,8 +354,7 @@ def print_maneuver(s: dict, title: str, files, out) -> None:
     print(f"ffplan {s['ffplan_version']} - {title}")
     mod = " (attitude modulo 360 deg)" if i["wrap"] else " (attitude exactly)"
     pace = "" if i["T_given_s"] is not None else (
-        ", the shortest within [limits]" + ("" if s["maneuver"]["limits_in_core"] else
-                                             " with the segments in proportion to their joint travel")
+        ", the shortest within [limits]"
         if s.get("limits") and "bounds" in s["limits"] else
         ", each segment at the paper example's pace (10 s per 80 deg of joint travel)")
     print(f"  start theta = {fmt.f3(i['theta_in_deg'])} deg, goal theta = {fmt.f3(i['theta_fin_deg'])} deg{mod}, "
@@ -448,7 +434,7 @@ def run_segments(m: Maneuver, out: OutputDir, args, *, title: str, option: str =
         chk = _core.verify_attitude(m.params, flown, rtol=rtol, atol=atol, max_steps=2_000_000)
     except _core.FfplanError as e:
         raise core_failure(m, e, "the CVODE check") from None
-    summary = maneuver_doc(m, man, flown, _Peaks(dense), chk, rtol, atol, m.limits is not None and core_takes_limits())
+    summary = maneuver_doc(m, man, flown, _Peaks(dense), chk, rtol, atol)
     summary["limits"] = limits_doc(m, man, flown, dense)
     files = write_outputs(m, flown, uniform, traj, summary, out, args)
     failed = plan_check(m, chk, uniform, goal=np.asarray(man.theta_fin))
