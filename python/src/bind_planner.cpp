@@ -138,6 +138,25 @@ PlanResult plan_front_door(const Params& p, ArrayLike theta_in_obj, ArrayLike th
 
 }  // namespace
 
+// The docstring of Plan.peaks and GeneralPlan.peaks (the same call on either plan).
+constexpr const char* kPeaksDoc =
+    "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over uniform samples of the plan.\n"
+    "\n"
+    "Parameters\n"
+    "----------\n"
+    "n_samples : int, default 2001\n"
+    "    Number of uniform times on [0, T]; in [2, 1000000].\n"
+    "\n"
+    "Returns\n"
+    "-------\n"
+    "Peaks\n"
+    "    The peak magnitudes.\n"
+    "\n"
+    "Raises\n"
+    "------\n"
+    "ValueError\n"
+    "    When n_samples is outside [2, 1000000].";
+
 void bind_general_plan(py::module_& m) {
   using GP = GeneralPlanPy;
   // Analytic-only (a) and numeric-only (n) attributes are None on the other kind of plan.
@@ -266,22 +285,7 @@ void bind_general_plan(py::module_& m) {
       .def("peaks", [](const GP& g, int n_samples) {
              check_peak_samples(n_samples);
              return value_or_raise(ffplan::peaks_general(g.pl, n_samples)); },
-           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over uniform samples of the plan.\n"
-        "\n"
-        "Parameters\n"
-        "----------\n"
-        "n_samples : int, default 2001\n"
-        "    Number of uniform times on [0, T]; in [2, 1000000].\n"
-        "\n"
-        "Returns\n"
-        "-------\n"
-        "Peaks\n"
-        "    The peak magnitudes.\n"
-        "\n"
-        "Raises\n"
-        "------\n"
-        "ValueError\n"
-        "    When n_samples is outside [2, 1000000].")
+           "n_samples"_a = 2001, kPeaksDoc)
       .def("sample", [](const GP& g, ArrayLike t) { return sample_plan(g.pl, t); }, "t"_a,
            "The state at times t: angles, rates, accelerations, torques and the transformed coordinates.\n"
            "\n"
@@ -443,22 +447,7 @@ void bind_planner(py::module_& m) {
       .def("peaks", [](const PlanD& p, int n_samples) {
              check_peak_samples(n_samples);
              return value_or_raise(ffplan::peaks(p, n_samples)); },
-           "n_samples"_a = 2001, "Peak |q_dot|, |theta0_dot| and |tau| (Eq. 1) over uniform samples of the plan.\n"
-        "\n"
-        "Parameters\n"
-        "----------\n"
-        "n_samples : int, default 2001\n"
-        "    Number of uniform times on [0, T]; in [2, 1000000].\n"
-        "\n"
-        "Returns\n"
-        "-------\n"
-        "Peaks\n"
-        "    The peak magnitudes.\n"
-        "\n"
-        "Raises\n"
-        "------\n"
-        "ValueError\n"
-        "    When n_samples is outside [2, 1000000].")
+           "n_samples"_a = 2001, kPeaksDoc)
       .def("sample", &sample_plan<PlanD>, "t"_a,
            "The analytic state at times t: angles, rates, accelerations, torques and u, v, w, h.\n"
            "\n"
