@@ -11,7 +11,6 @@
 #include <Eigen/Core>
 
 #include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_types.h>
 #include <sundials/sundials_version.h>
@@ -19,6 +18,7 @@
 
 #include "ffplan/planner.hpp"
 #include "ffplan/dynamics.hpp"
+#include "ffplan/sundials_fixed.hpp"
 
 namespace ffplan {
 
@@ -102,11 +102,19 @@ struct OdeStats {
   long rhs_evals = 0;  ///< right-hand side evaluations
 };
 
+/// What an OdeIntegrator may assume of its right-hand side f(t, y).
+enum class OdeRhs {
+  General,  ///< f depends on t and y: CVODE's fixed-point iteration solves each step's corrector
+  TimeOnly  ///< f ignores y (a quadrature, as Eq. 3 along a given joint motion): one evaluation solves it exactly
+};
+
 /// A reusable CVODE integrator for N-state non-stiff systems: the SUNContext, the CVODE memory (Adams,
-/// fixed-point iteration: no matrix, no linear solver), its vectors and nonlinear solver are made on the
-/// first call and kept; every later call only re-initialises them (CVodeReInit), so a call allocates
-/// nothing. One object serves one call at a time (it is not thread-safe; use one per thread).
-template <int N>
+/// fixed-point iteration: no matrix, no linear solver), its vectors (a fixed-size N_Vector whose
+/// operations are unrolled loops) and nonlinear solver are made on the first call and kept; every later
+/// call only re-initialises them (CVodeReInit), so a call allocates nothing. Kind says what f depends on
+/// (OdeRhs::TimeOnly: each step takes one evaluation of f). One object serves one call at a time (it is
+/// not thread-safe; use one per thread).
+template <int N, OdeRhs Kind = OdeRhs::General>
 class OdeIntegrator {
  public:
   OdeIntegrator() = default;
@@ -180,7 +188,7 @@ class OdeIntegrator {
             return make_error<OdeStats>(ErrorCode::SolverFailure, "CVODE could not interpolate its solution");
           src = dky_;
         }
-        for (int j = 0; j < N; ++j) yi(j) = static_cast<double>(NV_Ith_S(src, j));
+        for (int j = 0; j < N; ++j) yi(j) = static_cast<double>(N_VGetArrayPointer(src)[j]);
         observe(i, ti, yi);
         ++i;
         ti = (i >= n - 1) ? T : T * double(i) / double(n - 1);
@@ -209,12 +217,12 @@ class OdeIntegrator {
       return -1;
     }
     double x[N], dx[N];
-    for (int i = 0; i < N; ++i) x[i] = static_cast<double>(NV_Ith_S(y, i));
+    for (int i = 0; i < N; ++i) x[i] = static_cast<double>(N_VGetArrayPointer(y)[i]);
     if (!c.eval(c.obj, static_cast<double>(t), x, dx)) {
       c.failed = true;
       return -1;
     }
-    for (int i = 0; i < N; ++i) NV_Ith_S(ydot, i) = static_cast<sunrealtype>(dx[i]);
+    for (int i = 0; i < N; ++i) N_VGetArrayPointer(ydot)[i] = static_cast<sunrealtype>(dx[i]);
     return 0;
   }
 
@@ -229,15 +237,15 @@ class OdeIntegrator {
       if (!ctx_) return Status::error(ErrorCode::SolverFailure, "SUNContext_Create failed");
     }
     if (!mem_) {
-      if (!y_) y_ = N_VNew_Serial(N, ctx_);
-      if (y_ && !dky_) dky_ = N_VNew_Serial(N, ctx_);
+      if (!y_) y_ = detail::FixedNVector<N>::make(ctx_);
+      if (y_ && !dky_) dky_ = N_VClone(y_);
       if (!y_ || !dky_) return Status::error(ErrorCode::SolverFailure, "CVODE could not be set up (out of memory)");
-      N_VEnableFusedOps_Serial(y_, SUNTRUE);  // one call per linear combination, not one per term
-      for (int i = 0; i < N; ++i) NV_Ith_S(y_, i) = static_cast<sunrealtype>(y0(i));
+      for (int i = 0; i < N; ++i) N_VGetArrayPointer(y_)[i] = static_cast<sunrealtype>(y0(i));
       void* mem = CVodeCreate(CV_ADAMS, ctx_);
       if (!mem) return Status::error(ErrorCode::SolverFailure, "CVODE could not be set up (out of memory)");
       detail::silence_sundials(ctx_, mem);
-      if (!nls_) nls_ = SUNNonlinSol_FixedPoint(y_, 0, ctx_);
+      if (!nls_)
+        nls_ = Kind == OdeRhs::TimeOnly ? detail::OneEvaluationCorrector::make(y_, ctx_) : SUNNonlinSol_FixedPoint(y_, 0, ctx_);
       if (!nls_ || CVodeInit(mem, &OdeIntegrator::rhs, 0, y_) != CV_SUCCESS ||
           CVodeSetNonlinearSolver(mem, nls_) != CV_SUCCESS) {
         CVodeFree(&mem);
@@ -245,7 +253,7 @@ class OdeIntegrator {
       }
       mem_ = mem;
     } else {
-      for (int i = 0; i < N; ++i) NV_Ith_S(y_, i) = static_cast<sunrealtype>(y0(i));
+      for (int i = 0; i < N; ++i) N_VGetArrayPointer(y_)[i] = static_cast<sunrealtype>(y0(i));
       if (CVodeReInit(mem_, 0, y_) != CV_SUCCESS) return Status::error(ErrorCode::SolverFailure, "CVODE rejected its settings");
     }
     // The step budget is counted by integrate() (one CVode call per step); CVODE's own limit stays out of the way.
@@ -394,7 +402,7 @@ class Verifier {
 
  private:
   VerifyOptions opt_;
-  OdeIntegrator<1> ode_;
+  OdeIntegrator<1, OdeRhs::TimeOnly> ode_;  // Eq. 3 along the plan: theta_0 does not enter its right-hand side
 };
 
 /// Independent check of a plan's attitude (Verifier::verify): Eq. 3 integrated by CVODE along the plan's

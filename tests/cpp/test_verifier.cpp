@@ -117,3 +117,124 @@ TEST_CASE("verify_attitude from several threads: each has its own verifier, resu
   for (auto& t : th) t.join();
   for (size_t i = 0; i < par.size(); ++i) require_same(par[i], serial[i % plans.size()]);
 }
+
+// The fixed-size N_Vector (sundials_fixed.hpp) against SUNDIALS' own serial vector, operation by operation, on
+// random data: the second implementation is the reference.
+#include <nvector/nvector_serial.h>
+
+#include <random>
+
+namespace {
+template <int N>
+void check_fixed_vector_ops() {
+  SUNContext ctx = nullptr;
+#if SUNDIALS_VERSION_MAJOR >= 7
+  SUNContext_Create(SUN_COMM_NULL, &ctx);
+#else
+  SUNContext_Create(nullptr, &ctx);
+#endif
+  REQUIRE(ctx != nullptr);
+  std::mt19937 rng(1234 + N);
+  std::uniform_real_distribution<double> U(-2, 2);
+  N_Vector F[4], S[4];
+  F[0] = ffplan::detail::FixedNVector<N>::make(ctx);
+  S[0] = N_VNew_Serial(N, ctx);
+  for (int k = 1; k < 4; ++k) {
+    F[k] = N_VClone(F[0]);
+    S[k] = N_VClone(S[0]);
+  }
+  auto fill = [&] {
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i < N; ++i) {
+        double x = U(rng);
+        if (k == 2 && i == 0) x = 0.0;  // a zero for inv_test / min_quotient / constr_mask
+        N_VGetArrayPointer(F[k])[i] = x;
+        N_VGetArrayPointer(S[k])[i] = x;
+      }
+  };
+  auto same = [&](int k) {
+    for (int i = 0; i < N; ++i) REQUIRE(N_VGetArrayPointer(F[k])[i] == Approx(N_VGetArrayPointer(S[k])[i]).margin(1e-15));
+  };
+  REQUIRE(N_VGetLength(F[0]) == N);
+  for (int rep = 0; rep < 20; ++rep) {
+    const double a = U(rng), b = U(rng);
+    fill(); N_VLinearSum(a, F[0], b, F[1], F[3]); N_VLinearSum(a, S[0], b, S[1], S[3]); same(3);
+    fill(); N_VLinearSum(a, F[0], b, F[1], F[1]); N_VLinearSum(a, S[0], b, S[1], S[1]); same(1);  // aliased
+    fill(); N_VConst(a, F[3]); N_VConst(a, S[3]); same(3);
+    fill(); N_VProd(F[0], F[1], F[3]); N_VProd(S[0], S[1], S[3]); same(3);
+    fill(); N_VDiv(F[0], F[1], F[3]); N_VDiv(S[0], S[1], S[3]); same(3);
+    fill(); N_VScale(a, F[0], F[3]); N_VScale(a, S[0], S[3]); same(3);
+    fill(); N_VAbs(F[0], F[3]); N_VAbs(S[0], S[3]); same(3);
+    fill(); N_VInv(F[1], F[3]); N_VInv(S[1], S[3]); same(3);
+    fill(); N_VAddConst(F[0], b, F[3]); N_VAddConst(S[0], b, S[3]); same(3);
+    fill(); N_VCompare(0.7, F[0], F[3]); N_VCompare(0.7, S[0], S[3]); same(3);
+    fill();
+    REQUIRE(N_VDotProd(F[0], F[1]) == Approx(N_VDotProd(S[0], S[1])).margin(1e-14));
+    REQUIRE(N_VMaxNorm(F[0]) == N_VMaxNorm(S[0]));
+    REQUIRE(N_VWrmsNorm(F[0], F[1]) == Approx(N_VWrmsNorm(S[0], S[1])).epsilon(1e-14));
+    REQUIRE(N_VWrmsNormMask(F[0], F[1], F[2]) == Approx(N_VWrmsNormMask(S[0], S[1], S[2])).margin(1e-14));
+    REQUIRE(N_VMin(F[0]) == N_VMin(S[0]));
+    REQUIRE(N_VWL2Norm(F[0], F[1]) == Approx(N_VWL2Norm(S[0], S[1])).epsilon(1e-14));
+    REQUIRE(N_VL1Norm(F[0]) == Approx(N_VL1Norm(S[0])).epsilon(1e-14));
+    REQUIRE(N_VMinQuotient(F[0], F[2]) == N_VMinQuotient(S[0], S[2]));
+    REQUIRE(N_VInvTest(F[2], F[3]) == N_VInvTest(S[2], S[3]));
+    fill();
+    for (int i = 0; i < N; ++i) {  // constraint codes -2, -1, 0, 1, 2
+      N_VGetArrayPointer(F[2])[i] = N_VGetArrayPointer(S[2])[i] = double((i + rep) % 5 - 2);
+    }
+    REQUIRE(N_VConstrMask(F[2], F[0], F[3]) == N_VConstrMask(S[2], S[0], S[3]));
+    same(3);
+    // fused and array operations against the serial ones
+    N_VEnableFusedOps_Serial(S[0], SUNTRUE);
+    double c[3] = {a, b, 0.5};
+    fill(); N_VLinearCombination(3, c, F, F[3]); N_VLinearCombination(3, c, S, S[3]); same(3);
+    fill();
+    N_Vector FY[2] = {F[1], F[2]}, SY[2] = {S[1], S[2]}, FZ[2] = {F[3], F[1]}, SZ[2] = {S[3], S[1]};
+    N_VScaleAddMulti(2, c, F[0], FY, FZ); N_VScaleAddMulti(2, c, S[0], SY, SZ); same(3); same(1);
+  }
+  for (int k = 0; k < 4; ++k) {
+    N_VDestroy(F[k]);
+    N_VDestroy(S[k]);
+  }
+  SUNContext_Free(&ctx);
+}
+}  // namespace
+
+TEST_CASE("FixedNVector: every operation agrees with SUNDIALS' serial N_Vector", "[verify]") {
+  check_fixed_vector_ops<1>();
+  check_fixed_vector_ops<5>();
+  check_fixed_vector_ops<10>();
+}
+
+TEST_CASE("OdeIntegrator TimeOnly: one evaluation per step attempt, the same answer as fixed-point iteration", "[verify]") {
+  // y' = cos(3 t) + t: y(t) = sin(3 t) / 3 + t^2 / 2 exactly.
+  using V1 = Eigen::Matrix<double, 1, 1>;
+  auto f = [](double t, const V1&, V1& dy) {
+    dy(0) = std::cos(3 * t) + t;
+    return true;
+  };
+  ffplan::VerifyOptions vo;
+  vo.n_check = 101;
+  double err_one = 0, err_fp = 0, y_one = 0, y_fp = 0;
+  ffplan::OdeIntegrator<1, ffplan::OdeRhs::TimeOnly> one;
+  ffplan::OdeIntegrator<1> fp;
+  const auto r1 = one.integrate(f, V1(0.0), 10.0, vo, [&](int, double t, const V1& y) {
+    err_one = std::max(err_one, std::fabs(y(0) - (std::sin(3 * t) / 3 + t * t / 2)));
+    y_one = y(0);
+  });
+  const auto r2 = fp.integrate(f, V1(0.0), 10.0, vo, [&](int, double t, const V1& y) {
+    err_fp = std::max(err_fp, std::fabs(y(0) - (std::sin(3 * t) / 3 + t * t / 2)));
+    y_fp = y(0);
+  });
+  REQUIRE(r1);
+  REQUIRE(r2);
+  CHECK(err_one < 1e-7);  // global error of a 1e-10 local tolerance over 10 s
+  CHECK(err_fp < 1e-7);
+  CHECK(std::fabs(y_one - y_fp) < 1e-8);
+  // Fixed-point iteration takes a second evaluation on most steps; the one-evaluation corrector never does
+  // (CVODE's initial step estimate takes a few more).
+  INFO("one-evaluation: " << r1.value.steps << " steps, " << r1.value.rhs_evals << " rhs; fixed point: " << r2.value.steps
+                           << " steps, " << r2.value.rhs_evals << " rhs");
+  CHECK(r1.value.rhs_evals < r1.value.steps + r1.value.steps / 4 + 8);
+  CHECK(r2.value.rhs_evals > r1.value.rhs_evals);
+}
