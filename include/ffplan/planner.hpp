@@ -60,6 +60,7 @@ struct CmPath {
       u_in = 0 /**< u at s = 0 (Eq. 25) */, u_fin = 0 /**< u at s = 1 (Eq. 25) */, v_in = 0 /**< v at s = 0 (Eq. 25) */,
       v_fin = 0;  ///< v at s = 1 (Eq. 25)
   Scalar phi_in = 0;   ///< sign * arccos(h_in): theta_2 - theta_1 - 2 pi turns at the start
+  Scalar sin_phi_in = 0;  ///< sin(phi_in), kept for evaluate_path()
   Scalar shape[kMaxShape] = {};  ///< free coefficients; shape[0] is b_4 of Eq. 28
   int n_shape = 1;               ///< number of free coefficients in use (degree of u(w) = 3 + n_shape)
   PlanPoly<Scalar> g_s;  ///< u~ - u~_in in s, u~ = u + alpha1 w (relative to the start: u itself can be huge)
@@ -162,6 +163,7 @@ Result<CmPath<Scalar>> cm_path_unchecked(const CmCoefficients<Scalar>& alpha, co
                                          const Scalar* e, int n_e) {
   using std::cos;
   using std::fabs;
+  using std::sin;
   using P = CmPath<Scalar>;
   const Status si = cm_path_inputs(theta_in, theta_fin, e, n_e);
   if (!si) return forward_error<P>(si);
@@ -193,6 +195,7 @@ Result<CmPath<Scalar>> cm_path_unchecked(const CmCoefficients<Scalar>& alpha, co
                          "start and goal have theta2 - theta1 on different branches (sign of sin(theta2 - theta1) or "
                          "number of turns differ): the arm would have to pass through |h| = 1");
   pl.phi_in = theta_in(2) - theta_in(1) - Scalar(2) * pi<Scalar>() * Scalar(pl.branch.turns);
+  pl.sin_phi_in = sin(pl.phi_in);
 
   const Scalar dw = pl.w_fin - pl.w_in;
   const Scalar k2 = Scalar(-2) * pl.alpha.alpha3 * dw;  // dg/ds = k2 h
@@ -249,7 +252,7 @@ PathPoint<Scalar> evaluate_path(const CmPath<Scalar>& pl, Scalar s) {
   const Scalar phi = sg * acos(h);
   const Scalar sphi = sg * sqrt((Scalar(1) - h) * (Scalar(1) + h));
   const Scalar cphi = h;
-  const Scalar sphi_in = sin(pl.phi_in);
+  const Scalar sphi_in = pl.sin_phi_in;
   // cos(phi) = h  =>  -sin(phi) phi_s = h_s,  -sin(phi) phi_ss - cos(phi) phi_s^2 = h_ss.
   const Scalar phi_s = -h_s / sphi;
   const Scalar phi_ss = -(h_ss + cphi * phi_s * phi_s) / sphi;
