@@ -160,16 +160,32 @@ def main():
             pqr = ffplan.pfaffian(P, th_)
             return [-(pqr[1] * s.theta_dot[1] + pqr[2] * s.theta_dot[2]) / pqr[0]]  # Eq. 4
 
-        sol = solve_ivp(rhs, (0, T), [A[0]], method="DOP853", rtol=1e-10, atol=1e-12, dense_output=False)
-        err = abs(sol.y[0, -1] - G[0])
-        t_sp = median_time(lambda: solve_ivp(rhs, (0, T), [A[0]], method="DOP853", rtol=1e-10, atol=1e-12), reps=3)
-        row("verify_attitude() CVODE Adams rtol 1e-10", t_cv, "scipy solve_ivp DOP853, same tolerances", t_sp,
-            f"(CVODE {chk.steps} steps, {chk.rhs_evals} rhs, final err {chk.final_error:.1e}; "
-            f"DOP853 {len(sol.t) - 1} steps, {sol.nfev} rhs, final err {err:.1e})")
+        # The same job as ffplan's check: integrate Eq. 4 at the same tolerances and compare with the plan's
+        # theta_0 at the same 1001 uniform times (t_eval: DOP853's dense output; the plan sampled vectorised).
+        ts = np.linspace(0, T, 1001)
+
+        def scipy_check(t_eval):
+            sol = solve_ivp(rhs, (0, T), [A[0]], method="DOP853", rtol=1e-10, atol=1e-12, t_eval=t_eval)
+            if t_eval is None:  # the end only, against the goal
+                return sol, abs(sol.y[0, -1] - G[0])
+            th0 = pl.sample(sol.t).theta[:, 0]
+            return sol, float(np.abs(sol.y[0] - th0).max())
+
+        sol, err = scipy_check(ts)
+        t_sp = median_time(lambda: scipy_check(ts), reps=3)
         ver = ffplan.Verifier(P, rtol=1e-10, atol=1e-12)
-        t_ver = median_time(lambda: ver.verify(pl), reps=5)
-        row("ffplan.Verifier.verify() (kept CVODE memory)", t_ver, "scipy solve_ivp DOP853, same tolerances", t_sp,
-            "(goal: >= 50x)")
+        t_ver = median_time(lambda: ver.verify(pl), reps=7)
+        row("ffplan.Verifier.verify(), 1001 check times", t_ver, "solve_ivp DOP853 + the same 1001-time check", t_sp,
+            f"(goal: >= 50x; CVODE {chk.steps} steps, {chk.rhs_evals} rhs, max err {chk.max_error:.1e}; "
+            f"DOP853 {sol.nfev} rhs, max err {err:.1e})")
+        row("ffplan.verify_attitude(), 1001 check times", t_cv, "solve_ivp DOP853 + the same 1001-time check", t_sp)
+        # End point only: no dense output on either side.
+        sol_end, err_end = scipy_check(None)
+        t_sp_end = median_time(lambda: scipy_check(None), reps=3)
+        ver_end = ffplan.Verifier(P, rtol=1e-10, atol=1e-12, n_check=2)
+        t_ver_end = median_time(lambda: ver_end.verify(pl), reps=7)
+        row("ffplan.Verifier(n_check=2).verify(), end only", t_ver_end, "solve_ivp DOP853 to T, end only", t_sp_end,
+            f"(DOP853 {len(sol_end.t) - 1} steps, {sol_end.nfev} rhs, final err {err_end:.1e})")
     except ImportError:
         print("verify_attitude(): scipy not installed, no baseline")
 

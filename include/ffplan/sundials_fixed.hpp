@@ -159,6 +159,7 @@ struct FixedNVector {
     return m;
   }
   // Fused operations: one call for a whole linear combination.
+  // cppcheck-suppress constParameter ; the signature is SUNDIALS' (N_Vector_Ops::nvlinearcombination)
   static int linear_combination(int nv, sunrealtype* c, N_Vector* X, N_Vector z) {
     sunrealtype acc[N];
     for (int i = 0; i < N; ++i) acc[i] = c[0] * D(X[0])[i];
@@ -167,6 +168,7 @@ struct FixedNVector {
     for (int i = 0; i < N; ++i) D(z)[i] = acc[i];
     return 0;
   }
+  // cppcheck-suppress constParameter ; the signature is SUNDIALS' (N_Vector_Ops::nvscaleaddmulti)
   static int scale_add_multi(int nv, sunrealtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
     for (int j = 0; j < nv; ++j)
       for (int i = 0; i < N; ++i) D(Z[j])[i] = a[j] * D(x)[i] + D(Y[j])[i];
@@ -301,14 +303,13 @@ struct OneEvaluationCorrector {
   static SUNNonlinearSolver make(N_Vector y, SUNContext ctx) {
     SUNNonlinearSolver S = SUNNonlinSolNewEmpty(ctx);
     if (!S) return nullptr;
-    auto* c = new (std::nothrow) OneEvaluationCorrector{};
-    if (!c) {
+    S->content = new (std::nothrow) OneEvaluationCorrector{};
+    if (!S->content) {
       SUNNonlinSolFreeEmpty(S);
       return nullptr;
     }
-    S->content = c;
-    c->g = N_VClone(y);
-    if (!c->g) {
+    C(S)->g = N_VClone(y);
+    if (!C(S)->g) {
       free_solver(S);
       return nullptr;
     }
