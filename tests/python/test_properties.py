@@ -365,7 +365,10 @@ def test_transforms_are_finite_or_refused_at_extreme_valid_inputs(p, theta, h, b
             th0 = (u - alpha[2] * th2 - alpha[3] * branch * math.sqrt(max(0.0, 1 - h * h))) / alpha[0]
             assert not (abs(th0) < 1e4 * (1 - 1e-9) and abs(th2) < 1e4 * (1 - 1e-9))
             return
-        assert e.code == ffplan.ErrorCode.InverseOutOfDomain and abs(h) > 1.0 - 1e-6  # v rounded just outside Eq. 27
+        # v rounded just outside Eq. 27: the h this v stands for (with alpha1 / alpha3 near 1e16, e.g. I1 = 1e12 and
+        # l2 = 1e-5, one ulp of v is a change of h near 1) lies outside [-1, 1]
+        h_of_v = (v - alpha[1]) / (2.0 * alpha[3])
+        assert e.code == ffplan.ErrorCode.InverseOutOfDomain and abs(h_of_v) > 1.0 - 1e-6
         return
     assert_all_finite([th], "transform_inverse")
 
