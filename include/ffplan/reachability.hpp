@@ -113,6 +113,14 @@ PlanPoly<Scalar> h_at(const AffineH<Scalar>& A, Scalar x) {
   return poly_axpy(x - A.x_ref, A.hx, A.h0);
 }
 
+/// |h(w_mid)| < 1 for theta_0_fin = x (at s = 1/2 the b_4 term vanishes): b_slice's first test, in closed form.
+template <class Scalar>
+bool mid_ok(const AffineH<Scalar>& A, Scalar x, Scalar* n_mid = nullptr) {
+  const Scalar n = h_at(A, x)(Scalar(0.5));
+  if (n_mid) *n_mid = n;
+  return std::fabs(n) < Scalar(kHLimit);
+}
+
 /// The b_4 interval for one theta_0_fin = x, with its limiting constraints. `L > U` means empty.
 template <class Scalar>
 struct BSlice {
@@ -131,8 +139,8 @@ BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar
   const Scalar dw = A.w_fin - A.w_in;
   auto w_of = [&](Scalar s) { return A.w_in + dw * s; };
   const Scalar lim = Scalar(kHLimit);
-  const Scalar n_mid = N(Scalar(0.5));
-  if (!(fabs(n_mid) < lim)) {
+  Scalar n_mid;
+  if (!mid_ok(A, x, &n_mid)) {
     r.mid_ok = false;
     r.L = inf;
     r.U = -inf;
@@ -449,12 +457,16 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
   }
   R.empty = false;
   // An end set by the search range itself (h(w_mid) = +-1, the single-segment bound or the angle limit, known
-  // in closed form) is recognised by a positive width a few ulps inside it; then only those ulps are bisected.
+  // in closed form) is recognised by a positive width a few ulps inside it. Within those ulps only the closed-form
+  // test mid_ok can still change (a positive width there is positive up to e, by concavity), so they are bisected
+  // with mid_ok alone: no b_slice per step. The point found is the one a bisection of {width > 0} finds wherever
+  // the two tests agree, and within the ulps in any case (16 eps max(1, |e|)). Otherwise the end is the width's
+  // root: safeguarded false position from xs.
   auto end_of = [&](Scalar e) {
     const Scalar e_in = e + (xs > e ? Scalar(1) : Scalar(-1)) * Scalar(16) * std::numeric_limits<Scalar>::epsilon() *
                                 (fabs(e) > Scalar(1) ? fabs(e) : Scalar(1));
     if ((xs > e ? e_in < xs : e_in > xs) && width(e_in) > Scalar(0))
-      return detail::bisect_boundary([&](Scalar x) { return width(x) > Scalar(0); }, e_in, e, &capped);
+      return detail::bisect_boundary([&](Scalar x) { return detail::mid_ok(A, x); }, e_in, e, &capped);
     return detail::boundary_root(width, xs, ws, e, &capped);
   };
   R.lo = end_of(xa);
