@@ -150,33 +150,30 @@ BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar
   const PlanPoly<Scalar> dN = N.derivative(), dC = C.derivative();
   const PlanPoly<Scalar> dNC = poly_mul(dN, C), NdC = poly_mul(N, dC);
   const PlanPoly<Scalar> R0 = poly_axpy(Scalar(-1), NdC, dNC);  // N'C - N C'
-  // f_a(s) = (a - N) / C has f_a' = 0 where R_a = N' C + (a - N) C' = 0. C = hb vanishes at s = 0, 1/2, 1 only
-  // (hb is dw^4 k (2 s - 6 s^2 + 4 s^3) = 2 dw^4 k s (1 - s) (1 - 2 s)): one sign on each half, so the roots of R_a
-  // on (0, 1) are found at once and each taken on its half.
-  const bool c_pos[2] = {C(Scalar(0.25)) > Scalar(0), C(Scalar(0.75)) > Scalar(0)};
-  for (int ai = 0; ai < 2; ++ai) {
-    const Scalar a = ai == 0 ? -lim : lim;
-    const PlanPoly<Scalar> R = poly_axpy(a, dC, R0);  // N'C - N C' + a C'
-    Scalar cand[kPolyCap + 4];
-    int nc = real_roots_in(R, Scalar(0), Scalar(1), reinterpret_cast<Scalar(&)[kPolyCap]>(cand));
-    // any s gives a valid bound: two safe extras on each half
-    cand[nc++] = Scalar(0.125);
-    cand[nc++] = Scalar(0.375);
-    cand[nc++] = Scalar(0.625);
-    cand[nc++] = Scalar(0.875);
-    for (int i = 0; i < nc; ++i) {
-      const Scalar s = cand[i];
-      if (s == Scalar(0.5)) continue;  // C = 0
-      const Scalar c = C(s);
-      if (c == Scalar(0)) continue;
+  // f_a(s) = (a - N) / C has f_a' = 0 where R_a = N' C + (a - N) C' = 0.
+  for (int piece = 0; piece < 2; ++piece) {
+    const Scalar s0 = piece == 0 ? Scalar(0) : Scalar(0.5), s1 = piece == 0 ? Scalar(0.5) : Scalar(1);
+    const bool c_pos = C(s0 + (s1 - s0) / Scalar(2)) > Scalar(0);
+    for (int ai = 0; ai < 2; ++ai) {
+      const Scalar a = ai == 0 ? -lim : lim;
       // C > 0: b > f_{-1} (h = -1 limits from below), b < f_{+1}; C < 0: the roles swap.
-      const bool is_lower = (a < Scalar(0)) == c_pos[s < Scalar(0.5) ? 0 : 1];
-      const Scalar f = (a - N(s)) / c;
-      const ActiveConstraint<Scalar> act{a > 0 ? Active::HUpper : Active::HLower, w_of(s)};
-      if (is_lower) {
-        if (f > r.L) { r.L = f; r.aL = act; }
-      } else {
-        if (f < r.U) { r.U = f; r.aU = act; }
+      const bool is_lower = (a < Scalar(0)) == c_pos;
+      const PlanPoly<Scalar> R = poly_axpy(a, dC, R0);  // N'C - N C' + a C'
+      Scalar cand[kPolyCap + 2];
+      int nc = real_roots_in(R, s0, s1, reinterpret_cast<Scalar(&)[kPolyCap]>(cand));
+      cand[nc++] = s0 + (s1 - s0) / Scalar(4);  // any s gives a valid bound: two safe extras
+      cand[nc++] = s0 + Scalar(3) * (s1 - s0) / Scalar(4);
+      for (int i = 0; i < nc; ++i) {
+        const Scalar s = cand[i];
+        const Scalar c = C(s);
+        if (c == Scalar(0)) continue;
+        const Scalar f = (a - N(s)) / c;
+        const ActiveConstraint<Scalar> act{a > 0 ? Active::HUpper : Active::HLower, w_of(s)};
+        if (is_lower) {
+          if (f > r.L) { r.L = f; r.aL = act; }
+        } else {
+          if (f < r.U) { r.U = f; r.aU = act; }
+        }
       }
     }
   }
