@@ -127,13 +127,16 @@ struct BSlice {
   Scalar L, U;
   ActiveConstraint<Scalar> aL, aU;
   bool mid_ok;  ///< |h(w_mid)| < 1 (at s = 1/2, hb = 0 and b_4 has no influence)
+  /// dL / dx and dU / dx: the slope of the active bound (an affine function of x, as every bound (a - N(s)) / C(s)
+  /// is), so a subgradient of the convex L and a supergradient of the concave U; 0 where a b_4 bound is active.
+  Scalar dL = 0, dU = 0;
 };
 
 template <class Scalar>
 BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar>& bounds) {
   using std::fabs;
   const Scalar inf = std::numeric_limits<Scalar>::infinity();
-  BSlice<Scalar> r{-inf, inf, {}, {}, true};
+  BSlice<Scalar> r{-inf, inf, {}, {}, true, Scalar(0), Scalar(0)};
   const PlanPoly<Scalar> N = h_at(A, x);
   const PlanPoly<Scalar>& C = A.hb;
   const Scalar dw = A.w_fin - A.w_in;
@@ -150,6 +153,7 @@ BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar
   const PlanPoly<Scalar> dN = N.derivative(), dC = C.derivative();
   const PlanPoly<Scalar> dNC = poly_mul(dN, C), NdC = poly_mul(N, dC);
   const PlanPoly<Scalar> R0 = poly_axpy(Scalar(-1), NdC, dNC);  // N'C - N C'
+  Scalar sL = -1, sU = -1;  // s of the active h bounds (-1: none)
   // f_a(s) = (a - N) / C has f_a' = 0 where R_a = N' C + (a - N) C' = 0.
   for (int piece = 0; piece < 2; ++piece) {
     const Scalar s0 = piece == 0 ? Scalar(0) : Scalar(0.5), s1 = piece == 0 ? Scalar(0.5) : Scalar(1);
@@ -170,15 +174,17 @@ BSlice<Scalar> b_slice(const AffineH<Scalar>& A, Scalar x, const B4Bounds<Scalar
         const Scalar f = (a - N(s)) / c;
         const ActiveConstraint<Scalar> act{a > 0 ? Active::HUpper : Active::HLower, w_of(s)};
         if (is_lower) {
-          if (f > r.L) { r.L = f; r.aL = act; }
+          if (f > r.L) { r.L = f; r.aL = act; sL = s; }
         } else {
-          if (f < r.U) { r.U = f; r.aU = act; }
+          if (f < r.U) { r.U = f; r.aU = act; sU = s; }
         }
       }
     }
   }
-  if (bounds.lo >= r.L) { r.L = bounds.lo; r.aL = ActiveConstraint<Scalar>{Active::B4Min, Scalar(0)}; }
-  if (bounds.hi <= r.U) { r.U = bounds.hi; r.aU = ActiveConstraint<Scalar>{Active::B4Max, Scalar(0)}; }
+  if (bounds.lo >= r.L) { r.L = bounds.lo; r.aL = ActiveConstraint<Scalar>{Active::B4Min, Scalar(0)}; sL = -1; }
+  if (bounds.hi <= r.U) { r.U = bounds.hi; r.aU = ActiveConstraint<Scalar>{Active::B4Max, Scalar(0)}; sU = -1; }
+  if (sL >= Scalar(0)) r.dL = -A.hx(sL) / C(sL);  // d/dx of (a - h0 - hx (x - x_ref)) / hb at s = sL
+  if (sU >= Scalar(0)) r.dU = -A.hx(sU) / C(sU);
   return r;
 }
 
@@ -231,40 +237,70 @@ Scalar bisect_boundary(Pred inside, Scalar a, Scalar b, bool* capped = nullptr) 
   return a;
 }
 
-// The boundary of {f > 0} between a (f(a) = fa > 0) and b (f(b) <= 0 or -inf), for f continuous where finite
-// (the concave b_4 window width): Illinois false position, bisection where f(b) is not finite or the secant
-// point falls outside the middle 98 % of the bracket. Ends like bisect_boundary (adjacent doubles or 2^-110 of
-// the starting width); at most 200 evaluations (*capped beyond, only with NaN ends or values). Returns the
-// last point with f > 0.
+// The boundary of {f > 0} between a (f(a) = fa > 0, supergradient ga) and b (f(b) <= 0 or -inf), for f concave
+// where finite (the b_4 window width); f(x, g) also sets a supergradient g at x. By concavity every tangent meets 0
+// at or beyond the boundary (Newton from either end gives an outside point, quadratically close once near it), and
+// the chord from a to b meets 0 inside: the steps alternate between the nearer tangent root and the chord, so both
+// ends close in. Bisection where neither step falls inside the bracket or two steps in a row do not halve it.
+// Ends when the bracket is 2 eps |x| wide (2 to 4 ulps, where rounding decides the sign of f anyway) or 2^-110 of
+// the starting width; at most 200 evaluations (*capped beyond, only with NaN ends or values). Returns the last
+// point with f > 0.
 template <class Scalar, class F>
-Scalar boundary_root(F f, Scalar a, Scalar fa, Scalar b, bool* capped = nullptr) {
+Scalar boundary_root(F f, Scalar a, Scalar fa, Scalar ga, Scalar b, bool* capped = nullptr) {
   using std::fabs;
   using std::isfinite;
   const Scalar abs_tol = fabs(b - a) * Scalar(7.7037197775489434e-34);  // 2^-110
-  Scalar fb = f(b);
-  int side = 0;  // which end the last two steps replaced (Illinois)
+  Scalar gb = 0;
+  Scalar fb = f(b, gb);
+  Scalar w_ref = fabs(b - a);
+  int stalled = 0;  // steps since the bracket last halved
+  bool newton = true;  // the next step is a tangent (else the chord)
+  const Scalar eps2 = Scalar(2) * std::numeric_limits<Scalar>::epsilon();
+  auto strictly_in = [&](Scalar m) { return a < b ? (m > a && m < b) : (m < a && m > b); };
   int i = 0;
   for (; i < 200; ++i) {
     FFPLAN_WORK_HOOK();
     const Scalar mid = a + (b - a) / Scalar(2);
-    if (mid == a || mid == b || !(fabs(b - a) > abs_tol)) break;
+    if (mid == a || mid == b || !(fabs(b - a) > abs_tol) || fabs(b - a) <= eps2 * fabs(mid)) break;
     Scalar m = mid;
-    if (isfinite(fb) && fb < fa) {
-      const Scalar t = fa / (fa - fb);  // in (0, 1]
-      if (t > Scalar(0.01) && t < Scalar(0.99)) m = a + t * (b - a);
+    if (stalled < 2) {
+      // tangent roots from a and from b: both at or beyond the boundary; the one nearer a is the better bound
+      bool has_t = false;
+      Scalar t = mid;
+      if (ga != Scalar(0)) {
+        const Scalar n = a - fa / ga;
+        if (strictly_in(n)) { t = n; has_t = true; }
+      }
+      if (isfinite(fb) && gb != Scalar(0)) {
+        const Scalar n = b - fb / gb;
+        if (strictly_in(n) && (!has_t || fabs(n - a) < fabs(t - a))) { t = n; has_t = true; }
+      }
+      bool has_c = false;
+      Scalar c = mid;
+      if (isfinite(fb) && fb < fa) {
+        c = a + fa / (fa - fb) * (b - a);
+        has_c = strictly_in(c);
+      }
+      if (has_t && (newton || !has_c)) m = t;
+      else if (has_c) m = c;
     }
-    if (m == a || m == b) m = mid;
-    const Scalar fm = f(m);
+    newton = !newton;
+    Scalar gm = 0;
+    const Scalar fm = f(m, gm);
     if (fm > Scalar(0)) {
       a = m;
       fa = fm;
-      if (side == 1 && isfinite(fb)) fb /= Scalar(2);
-      side = 1;
+      ga = gm;
     } else {
       b = m;
       fb = fm;
-      if (side == -1) fa /= Scalar(2);
-      side = -1;
+      gb = gm;
+    }
+    if (fabs(b - a) <= w_ref / Scalar(2)) {
+      w_ref = fabs(b - a);
+      stalled = 0;
+    } else {
+      ++stalled;
     }
   }
   if (i == 200 && capped) *capped = true;
@@ -422,40 +458,48 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
   if (!(xa < xb)) return make_result(R);
   // The width of the b_4 window is concave in x: find one x inside (the middle of [xa, xb] usually is; else
   // golden-section search for the widest, stopping at the first positive width), then each end by a
-  // safeguarded false-position search on the width.
+  // safeguarded Newton / false-position search on the width.
   // The width, keeping the b_4 window of the last positive one: the searches below end on their last positive
   // point, so the window at an end found by them is not computed again.
   Scalar last_x = std::numeric_limits<Scalar>::quiet_NaN();
   detail::BSlice<Scalar> last{};
-  auto width = [&](Scalar x) {
+  auto width_slope = [&](Scalar x, Scalar& g) {
     const detail::BSlice<Scalar> b = detail::b_slice(A, x, bounds);
+    g = b.dU - b.dL;  // a supergradient of the concave width
     if (!b.mid_ok) return -std::numeric_limits<Scalar>::infinity();
     if (b.U - b.L > Scalar(0)) { last_x = x; last = b; }
     return b.U - b.L;
   };
+  auto width = [&](Scalar x) {
+    Scalar g;
+    return width_slope(x, g);
+  };
   bool capped = false;
   Scalar xs = xa + (xb - xa) / Scalar(2);
-  Scalar ws = width(xs);
+  Scalar gs = 0;  // the width's slope at xs
+  Scalar ws = width_slope(xs, gs);
   if (!(ws > Scalar(0))) {
     // golden_max's steps, ending at the first positive width (the rest of the search could not change the answer)
     Scalar a = xa, b = xb;
     const Scalar g = Scalar(0.6180339887498948482L);
     Scalar x1 = b - g * (b - a), x2 = a + g * (b - a);
-    Scalar f1 = width(x1), f2 = width(x2);
+    Scalar g1 = 0, g2 = 0;
+    Scalar f1 = width_slope(x1, g1), f2 = width_slope(x2, g2);
     const Scalar eps = std::numeric_limits<Scalar>::epsilon(), abs_tol = (b - a) * Scalar(1e-18);
     int it = 0;
     for (; it < 100 && !(f1 > Scalar(0)) && !(f2 > Scalar(0)); ++it) {
       FFPLAN_WORK_HOOK();
       if (!(b - a > eps * (fabs(a) + fabs(b)) && b - a > abs_tol)) break;
       if (f1 < f2) {
-        a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = width(x2);
+        a = x1; x1 = x2; f1 = f2; g1 = g2; x2 = a + g * (b - a); f2 = width_slope(x2, g2);
       } else {
-        b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); f1 = width(x1);
+        b = x2; x2 = x1; f2 = f1; g2 = g1; x1 = b - g * (b - a); f1 = width_slope(x1, g1);
       }
     }
     if (f1 > Scalar(0) || f2 > Scalar(0)) {
       xs = f1 > f2 ? x1 : x2;
       ws = f1 > f2 ? f1 : f2;
+      gs = f1 > f2 ? g1 : g2;
     } else if (it == 100) {
       return make_error<Reachability<Scalar>>(ErrorCode::WorkLimit,
                                               "reachable_attitudes: the search for a reachable attitude did not end in "
@@ -476,7 +520,7 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
                                 (fabs(e) > Scalar(1) ? fabs(e) : Scalar(1));
     if ((xs > e ? e_in < xs : e_in > xs) && width(e_in) > Scalar(0))
       return detail::bisect_boundary([&](Scalar x) { return detail::mid_ok(A, x); }, e_in, e, &capped);
-    return detail::boundary_root(width, xs, ws, e, &capped);
+    return detail::boundary_root(width_slope, xs, ws, gs, e, &capped);
   };
   R.lo = end_of(xa);
   const Scalar lo_x = last_x;
