@@ -4,7 +4,7 @@
 // so the feasible set {(theta_0_fin, b_4) : |h(s)| < 1 for all s} is convex (an intersection of slabs).
 // For one theta_0_fin the feasible b_4 form an interval whose ends are extremes of rational
 // functions (a - h0 - hx x) / hb, found exactly from polynomial roots; the reachable theta_0_fin form
-// an interval, found by bisection on the concave width of that b_4 interval. No grid scan.
+// an interval, found by a safeguarded root search on the concave width of that b_4 interval. No grid scan.
 #pragma once
 
 #include "ffplan/work.hpp"
