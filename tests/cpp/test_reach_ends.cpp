@@ -1,4 +1,4 @@
-// reachable_attitudes() (CM mount): its interval ends, found by false position on the concave b_4 window
+// reachable_attitudes() (CM mount): its interval ends, found by tangent and chord steps on the concave b_4 window
 // width, against (a) a brute force over b_4 with the planner itself (plan() decides |h| < 1 exactly from
 // the h polynomial, a code path the interval search does not use) just inside and just outside each end,
 // and (b) the previous search (golden section for the widest window, then bisection of {width > 0} from it),
@@ -57,11 +57,14 @@ bool some_b4_plans(const Params& p, const Vec3& a, double x, double th1, double 
 }
 }  // namespace
 
-TEST_CASE("reachable_attitudes: ends agree with a brute force over b4 and with bisection, to 1e-9 rad", "[reach]") {
+namespace {
+// Random robots and goals with b4 within B: (a) and (b) below at each end of every reachable interval (the first 12).
+// Returns how many intervals were checked; *bound_ends counts the ends where a b4 bound meets an h constraint.
+int check_random_ends(const ffplan::B4Bounds<double>& B, int* bound_ends) {
   std::mt19937 rng(20261216);
   std::uniform_real_distribution<double> U(-1, 1);
-  const ffplan::B4Bounds<double> B = ffplan::B4Bounds<double>::paper();
   int checked = 0;
+  *bound_ends = 0;
   for (int k = 0; k < 40 && checked < 12; ++k) {
     Params p = Params::paper_example();
     p.m(0) *= 1 + 0.5 * U(rng);
@@ -72,7 +75,7 @@ TEST_CASE("reachable_attitudes: ends agree with a brute force over b4 and with b
     const auto r = ffplan::reachable_attitudes(p, a, th1, th2, B);
     if (!r || r.value.empty) continue;
     const auto& R = r.value;
-    INFO("case " << k << ": (" << R.lo << ", " << R.hi << ")");
+    INFO("case " << k << ", b4 in (" << B.lo << ", " << B.hi << "): (" << R.lo << ", " << R.hi << ")");
     // (a) brute force with the planner: reachable just inside each end, not just outside.
     const double d = 1e-5 * (R.hi - R.lo);
     CHECK(some_b4_plans(p, a, R.lo + d, th1, th2, R.at_lo.b4, B));
@@ -87,9 +90,28 @@ TEST_CASE("reachable_attitudes: ends agree with a brute force over b4 and with b
     const auto ref = reference_ends(p, a, th1, th2, B, std::max(R.bound_lo, m1), std::min(R.bound_hi, m2));
     CHECK(std::fabs(R.lo - ref.first) < 1e-9);
     CHECK(std::fabs(R.hi - ref.second) < 1e-9);
+    for (const auto* e : {&R.at_lo, &R.at_hi}) {
+      const auto is_bound = [](ffplan::Active k) { return k == ffplan::Active::B4Min || k == ffplan::Active::B4Max; };
+      if (is_bound(e->lower.kind) != is_bound(e->upper.kind)) ++*bound_ends;
+    }
     ++checked;
   }
-  REQUIRE(checked >= 8);
+  return checked;
+}
+}  // namespace
+
+TEST_CASE("reachable_attitudes: ends agree with a brute force over b4 and with bisection, to 1e-9 rad", "[reach]") {
+  int bound_ends = 0;
+  REQUIRE(check_random_ends(ffplan::B4Bounds<double>::paper(), &bound_ends) >= 8);
+}
+
+TEST_CASE("reachable_attitudes: ends where a b4 bound meets an h constraint (inside the search range), to 1e-9 rad",
+          "[reach]") {
+  // With |b4| < 5 many ends are set by a b4 bound and h = +-1 at some w, not by h(w_mid) = +-1: the width's root
+  // inside the search range (the tangent / chord search), not an end of it.
+  int bound_ends = 0;
+  REQUIRE(check_random_ends(ffplan::B4Bounds<double>{-5.0, 5.0}, &bound_ends) >= 8);
+  CHECK(bound_ends >= 6);
 }
 
 TEST_CASE("reachable_attitudes: the paper's example, ends and active constraints", "[reach]") {
