@@ -58,8 +58,8 @@ Status general_setup(GeneralPlan<Scalar>& pl, const SystemParams<Scalar>& params
   if (!(sqrt(general_z(c, theta_in).squaredNorm()) > ztol) || !(sqrt(general_z(c, theta_fin).squaredNorm()) > ztol))
     return Status::error(ErrorCode::ChartBoundary,
                          "|Z| ~ 0 at the start or the goal: w = arg Z is undefined there (chart boundary)");
-  if (!(general_fold_distance(c, theta_in) > general_singular_tolerance<Scalar>()) ||
-      !(general_fold_distance(c, theta_fin) > general_singular_tolerance<Scalar>()))
+  const Scalar stol = general_singular_tolerance<Scalar>();
+  if (!(fold_distance_or_bound(c, theta_in, stol) > stol) || !(fold_distance_or_bound(c, theta_fin, stol) > stol))
     return Status::error(ErrorCode::SingularEndpoint,
                          "the start or the goal lies on a fold of the transform (det d(u,v,w)/dtheta = 0): the "
                          "sheet is undefined there");
@@ -130,24 +130,28 @@ Status general_continue(GeneralPlan<Scalar>& pl) {
                          "Newton continuation found no solution near the previous knot: the (u, v, w) path leaves the "
                          "image of the start's sheet (it crosses a fold of the transform)");
   }
+  auto grazes = [] {
+    return Status::error(ErrorCode::SingularJacobian,
+                         "the (u, v, w) path grazes a fold of the transform between two knots (no solution on the "
+                         "start's sheet there)");
+  };
   // Between knots near a fold the (u, v, w) path can graze the fold image (no preimage on a short stretch that the
   // knots miss). Where a knot interval comes close to a fold, re-check it on kFoldRefine sub-points by continuation.
-  Scalar fd_prev = general_fold_distance(pl.c, pl.knots[0]);
+  // (fold_distance_or_bound: the exact fold distance only where it may be below the threshold.)
+  const Scalar below = Scalar(kFoldRefineBelow);
+  Scalar fd_prev = fold_distance_or_bound(pl.c, pl.knots[0], below);
   for (int k = 0; k + 1 < kGeneralKnots; ++k) {
-    const Scalar fd_next = general_fold_distance(pl.c, pl.knots[k + 1]);
-    if ((fd_prev < fd_next ? fd_prev : fd_next) < Scalar(kFoldRefineBelow)) {
+    const Scalar fd_next = fold_distance_or_bound(pl.c, pl.knots[k + 1], below);
+    if ((fd_prev < fd_next ? fd_prev : fd_next) < below) {
       Vector3<Scalar> th = pl.knots[k];
       for (int j = 1; j < kFoldRefine; ++j) {
         const Scalar s = (Scalar(k) + Scalar(j) / Scalar(kFoldRefine)) / Scalar(kGeneralKnots - 1);
         const auto sol = general_inverse(pl.c, pl.g_s(s), pl.v_s(s), pl.w_in + dw * s, th);
-        const bool same_sheet =
-            sol.ok() && (general_cartesian_jacobian(pl.c, sol.value).determinant() > Scalar(0) ? 1 : -1) == pl.det_sign;
-        if (!same_sheet)
-          return Status::error(ErrorCode::SingularJacobian,
-                               "the (u, v, w) path grazes a fold of the transform between two knots (no solution on the "
-                               "start's sheet there)");
+        if (!sol.ok()) return grazes();
+        const Matrix3<Scalar> Jc = general_cartesian_jacobian(pl.c, sol.value);
+        if ((Jc.determinant() > Scalar(0) ? 1 : -1) != pl.det_sign) return grazes();
         th = sol.value;
-        const Scalar fd = general_fold_distance(pl.c, th);
+        const Scalar fd = inverse_condition_or_bound(scale_cartesian_rows(pl.c, Jc), pl.min_fold_distance);
         if (fd < pl.min_fold_distance) pl.min_fold_distance = fd;
       }
     }
@@ -256,7 +260,8 @@ Result<PathPoint<Scalar>> evaluate_path(const GeneralPlan<Scalar>& pl, Scalar s)
   const Scalar zr = rho_t, zi = rho * w_t;  // e^{-iw} Z_s
   const Scalar ar = rho_tt - rho * w_t * w_t, ai = Scalar(2) * rho_t * w_t + rho * w_tt;  // e^{-iw} Z_ss
   const Matrix3<Scalar> Jc = general_cartesian_jacobian(c, th);
-  if (!(general_fold_distance(c, th) > general_singular_tolerance<Scalar>()))
+  const Scalar stol = general_singular_tolerance<Scalar>();
+  if (!(detail::inverse_condition_or_bound(detail::scale_cartesian_rows(c, Jc), stol) > stol))
     return make_error<Out>(ErrorCode::SingularJacobian, "the plan is on a fold here: rates undefined");
   const Eigen::PartialPivLU<Matrix3<Scalar>> lu(Jc);
   const Vector3<Scalar> rhs1(u_t, cw * zr - sw * zi, sw * zr + cw * zi);

@@ -81,13 +81,46 @@ Result<GeneralCoefficients<Scalar>> general_coefficients(const SystemParams<Scal
   return make_result(c);
 }
 
+namespace detail {
+// cos and sin of the three absolute angles, computed once where Z and the Jacobian at the same theta are both needed.
+template <class Scalar>
+struct Trig3 {
+  Vector3<Scalar> c, s;
+};
+
+template <class Scalar>
+Trig3<Scalar> trig3(const Vector3<Scalar>& theta) {
+  using std::cos;
+  using std::sin;
+  Trig3<Scalar> t;
+  for (int k = 0; k < 3; ++k) {
+    t.c(k) = cos(theta(k));
+    t.s(k) = sin(theta(k));
+  }
+  return t;
+}
+
+template <class Scalar>
+Vector2<Scalar> z_of(const GeneralCoefficients<Scalar>& c, const Trig3<Scalar>& t) {
+  return Vector2<Scalar>(c.g0 * t.c(0) + c.g1 * t.c(1) + c.g2 * t.c(2), c.g0 * t.s(0) + c.g1 * t.s(1) + c.g2 * t.s(2));
+}
+
+template <class Scalar>
+Matrix3<Scalar> cartesian_jacobian_of(const GeneralCoefficients<Scalar>& c, const Trig3<Scalar>& t) {
+  Matrix3<Scalar> J;
+  for (int k = 0; k < 3; ++k) {
+    J(0, k) = c.e(k);
+    J(1, k) = -c.g(k) * t.s(k);
+    J(2, k) = c.g(k) * t.c(k);
+  }
+  return J;
+}
+}  // namespace detail
+
 /// The virtual-manipulator tip Z = sum_j g_j exp(i theta_j) as (X, Y) = (Re Z, Im Z) (derived).
 template <class Scalar>
 Vector2<Scalar> general_z(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
-  using std::cos;
-  using std::sin;
-  return Vector2<Scalar>(c.g0 * cos(theta(0)) + c.g1 * cos(theta(1)) + c.g2 * cos(theta(2)),
-                         c.g0 * sin(theta(0)) + c.g1 * sin(theta(1)) + c.g2 * sin(theta(2)));
+  return detail::z_of(c, detail::trig3(theta));
 }
 
 namespace detail {
@@ -164,15 +197,7 @@ Result<Vector3<Scalar>> transform_forward_general(const SystemParams<Scalar>& p,
 /// Defined everywhere; det = e0 K12 sin(th2 - th1) + e1 K02 sin(th0 - th2) + e2 K01 sin(th1 - th0).
 template <class Scalar>
 Matrix3<Scalar> general_cartesian_jacobian(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
-  using std::cos;
-  using std::sin;
-  Matrix3<Scalar> J;
-  for (int k = 0; k < 3; ++k) {
-    J(0, k) = c.e(k);
-    J(1, k) = -c.g(k) * sin(theta(k));
-    J(2, k) = c.g(k) * cos(theta(k));
-  }
-  return J;
+  return detail::cartesian_jacobian_of(c, detail::trig3(theta));
 }
 
 /// Jacobian d(u, v, w)/dtheta (derived, docs/general_mount.md Sec. 3):
@@ -220,6 +245,19 @@ Scalar sym3_max_eigenvalue(const Matrix3<Scalar>& A) {
   return q + Scalar(2) * p * cos(acos(r) / Scalar(3));
 }
 
+// The cofactor matrix of J, C.col(k) = J.col(k + 1) x J.col(k + 2) (indices mod 3); det J = J.col(0) . C.col(0).
+template <class Scalar>
+Matrix3<Scalar> cofactor_columns(const Matrix3<Scalar>& Js) {
+  Matrix3<Scalar> C;
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    C(0, k) = Js(1, i) * Js(2, j) - Js(2, i) * Js(1, j);
+    C(1, k) = Js(2, i) * Js(0, j) - Js(0, i) * Js(2, j);
+    C(2, k) = Js(0, i) * Js(1, j) - Js(1, i) * Js(0, j);
+  }
+  return C;
+}
+
 // Inverse condition number sigma_min / sigma_max of a 3x3 matrix (0 when singular or not finite): a scale-free
 // distance-to-fold measure when J is first scaled row-wise to dimensionless units. Closed form, no iteration (an
 // SVD's sweeps have no iteration cap): with the cofactor matrix C (columns j1 x j2, j2 x j0, j0 x j1 of the columns
@@ -237,13 +275,7 @@ Scalar inverse_condition(const Matrix3<Scalar>& J) {
   const Scalar m = J.cwiseAbs().maxCoeff();
   if (!(m > Scalar(0)) || !(m < std::numeric_limits<Scalar>::infinity())) return Scalar(0);  // zero, NaN or inf
   const Matrix3<Scalar> Js = J / m;  // the ratio is scale-free; no overflow in J^T J
-  Matrix3<Scalar> C;
-  for (int k = 0; k < 3; ++k) {  // C.col(k) = Js.col(k + 1) x Js.col(k + 2), indices mod 3
-    const int i = (k + 1) % 3, j = (k + 2) % 3;
-    C(0, k) = Js(1, i) * Js(2, j) - Js(2, i) * Js(1, j);
-    C(1, k) = Js(2, i) * Js(0, j) - Js(0, i) * Js(2, j);
-    C(2, k) = Js(0, i) * Js(1, j) - Js(1, i) * Js(0, j);
-  }
+  const Matrix3<Scalar> C = cofactor_columns(Js);
   const Scalar s1 = sqrt(sym3_max_eigenvalue(Matrix3<Scalar>(Js.transpose() * Js)));
   const Scalar s12 = sqrt(sym3_max_eigenvalue(Matrix3<Scalar>(C.transpose() * C)));
   if (!(s1 > Scalar(0)) || !(s12 > Scalar(0))) return Scalar(0);  // rank <= 1
@@ -254,15 +286,45 @@ Scalar inverse_condition(const Matrix3<Scalar>& J) {
   return ratio < Scalar(1) ? ratio : Scalar(1);
 }
 
-// d(u, X, Y)/dtheta scaled to dimensionless rows (u by sum |e_k|, X and Y by rho_max).
+// inverse_condition(J) where it may be at most t (t >= 0); elsewhere, skipping the eigenvalues, the value
+// t' = t + 2 (1e-6 t + cbrt(eps)) (cbrt(eps) = 6e-6 in double) once a cheap lower bound is seen to exceed t'. The
+// bound: sigma_max = s1 <= |J|_F and s1 s2 <= |C|_F (C's singular values are s1 s2, s1 s3, s2 s3), so
+// s3 / s1 = |det J| / (s1 (s1 s2)) >= |det J| / (|J|_F |C|_F), within a factor 3 of s3 / s1; tested as
+// det^2 > t'^2 |J|_F^2 |C|_F^2 (no square root, no division; J unscaled where its largest entry m has m^9 normal,
+// so that nothing over- or underflows; otherwise the exact ratio). The margin t' - t is far above the rounding errors
+// of the bound (a few eps, relative) and of the exact ratio (per inverse_condition: a few eps / (s2 / s1) <= a few
+// eps / bound, ~1e-10 absolute here, plus a relative sqrt(eps)), so t' <= the exact ratio and any comparison of the
+// result with t (>, >=, <, <=) has the answer the exact ratio gives: callers deciding "above a threshold" or keeping
+// a running minimum (t = the minimum so far) get what inverse_condition would give them, faster.
 template <class Scalar>
-Matrix3<Scalar> scaled_cartesian_jacobian(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
+Scalar inverse_condition_or_bound(const Matrix3<Scalar>& J, Scalar t) {
+  using std::cbrt;
+  static const Scalar cbrt_eps = cbrt(std::numeric_limits<Scalar>::epsilon());
+  static const Scalar big = Scalar(1) / cbrt(cbrt(std::numeric_limits<Scalar>::min()));  // m^9 stays normal
+  const Scalar tp = t + Scalar(2) * (Scalar(1e-6) * t + cbrt_eps);
+  const Scalar m = J.cwiseAbs().maxCoeff();
+  if (m > Scalar(1) / big && m < big) {
+    const Matrix3<Scalar> C = cofactor_columns(J);
+    const Scalar det = J.col(0).dot(C.col(0));
+    if (det * det > tp * tp * (J.squaredNorm() * C.squaredNorm())) return tp;
+  }
+  return inverse_condition(J);
+}
+
+// J (= d(u, X, Y)/dtheta) scaled to dimensionless rows (u by sum |e_k|, X and Y by rho_max).
+template <class Scalar>
+Matrix3<Scalar> scale_cartesian_rows(const GeneralCoefficients<Scalar>& c, Matrix3<Scalar> J) {
   using std::fabs;
-  Matrix3<Scalar> J = general_cartesian_jacobian(c, theta);
   J.row(0) /= (fabs(c.e0) + fabs(c.e1) + fabs(c.e2));
   J.row(1) /= c.rho_max;
   J.row(2) /= c.rho_max;
   return J;
+}
+
+// d(u, X, Y)/dtheta scaled to dimensionless rows (u by sum |e_k|, X and Y by rho_max).
+template <class Scalar>
+Matrix3<Scalar> scaled_cartesian_jacobian(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
+  return scale_cartesian_rows(c, general_cartesian_jacobian(c, theta));
 }
 }  // namespace detail
 
@@ -272,6 +334,15 @@ template <class Scalar>
 Scalar general_fold_distance(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta) {
   return detail::inverse_condition(detail::scaled_cartesian_jacobian(c, theta));
 }
+
+namespace detail {
+// general_fold_distance where it may be at most t, else a lower bound above t (inverse_condition_or_bound): for
+// comparisons with t only.
+template <class Scalar>
+Scalar fold_distance_or_bound(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta, Scalar t) {
+  return inverse_condition_or_bound(scaled_cartesian_jacobian(c, theta), t);
+}
+}  // namespace detail
 
 /// Singularity threshold on general_fold_distance used by the rate and inverse solvers.
 template <class Scalar>
@@ -288,7 +359,8 @@ Result<Vector3<Scalar>> general_rates(const GeneralCoefficients<Scalar>& c, cons
     return make_error<Vector3<Scalar>>(ErrorCode::AngleNotFinite, "theta and (u_dot, v_dot, w_dot) must be finite");
   const auto J = general_jacobian(c, theta);
   if (!J) return {{}, J.status};
-  if (!(general_fold_distance(c, theta) > general_singular_tolerance<Scalar>()))
+  const Scalar tol = general_singular_tolerance<Scalar>();
+  if (!(detail::fold_distance_or_bound(c, theta, tol) > tol))
     return make_error<Vector3<Scalar>>(ErrorCode::SingularJacobian,
                                        "d(u, v, w)/dtheta is singular here (a fold of the transform): rates undefined");
   return make_result(Vector3<Scalar>(J.value.partialPivLu().solve(uvw_dot)));
@@ -317,9 +389,10 @@ struct GeneralInverseOptions {
 
 namespace detail {
 template <class Scalar>
-Vector3<Scalar> inverse_residual(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta, Scalar u,
-                                 const Vector2<Scalar>& z_target, Scalar su, Scalar sz) {
-  const Vector2<Scalar> z = general_z(c, theta);
+Vector3<Scalar> inverse_residual(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta,
+                                 const Trig3<Scalar>& t, Scalar u, const Vector2<Scalar>& z_target, Scalar su,
+                                 Scalar sz) {
+  const Vector2<Scalar> z = z_of(c, t);
   return Vector3<Scalar>((c.e0 * theta(0) + c.e1 * theta(1) + c.e2 * theta(2) - u) / su, (z(0) - z_target(0)) / sz,
                          (z(1) - z_target(1)) / sz);
 }
@@ -360,16 +433,18 @@ Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Sc
   const Scalar su = fabs(c.e0) + fabs(c.e1) + fabs(c.e2);
   const Scalar sz = c.rho_max;
   V3 th = theta_guess;
-  V3 r = detail::inverse_residual(c, th, u, zt, su, sz);
+  detail::Trig3<Scalar> tr = detail::trig3(th);  // of th, for its residual and then its Jacobian
+  V3 r = detail::inverse_residual(c, th, tr, u, zt, su, sz);
   Scalar f = r.squaredNorm();
   for (int it = 0; it < opt.max_iterations; ++it) {
     FFPLAN_WORK_HOOK();
     if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return make_result(th);
-    Matrix3<Scalar> J = general_cartesian_jacobian(c, th);
+    Matrix3<Scalar> J = detail::cartesian_jacobian_of(c, tr);
     J.row(0) /= su;
     J.row(1) /= sz;
     J.row(2) /= sz;
-    if (!(detail::inverse_condition(J) > general_singular_tolerance<Scalar>()))
+    if (!(detail::inverse_condition_or_bound(J, general_singular_tolerance<Scalar>()) >
+          general_singular_tolerance<Scalar>()))
       return make_error<V3>(ErrorCode::SingularJacobian,
                             "Newton inverse met a singular Jacobian (a fold of the transform): no local solution branch");
     V3 step = J.partialPivLu().solve(-r);
@@ -382,10 +457,12 @@ Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Sc
     for (int ls = 0; ls < 40; ++ls) {
       FFPLAN_WORK_HOOK();
       const V3 trial = th + lambda * step;
-      const V3 rt = detail::inverse_residual(c, trial, u, zt, su, sz);
+      const detail::Trig3<Scalar> tt = detail::trig3(trial);
+      const V3 rt = detail::inverse_residual(c, trial, tt, u, zt, su, sz);
       const Scalar ft = rt.squaredNorm();
       if (ft <= (Scalar(1) - Scalar(1e-4) * lambda) * f || ft == Scalar(0)) {
         th = trial;
+        tr = tt;
         r = rt;
         f = ft;
         accepted = true;
@@ -469,7 +546,8 @@ Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& 
       return Out{info, Status::error(ErrorCode::SingularJacobian,
                                      "the path crosses a fold of the transform (det d(u,v,w)/dtheta changed sign)")};
     }
-    const Scalar fd = general_fold_distance(c, sol.value);
+    // The running minimum, as with general_fold_distance (the exact ratio only where it can be lower).
+    const Scalar fd = detail::inverse_condition_or_bound(detail::scale_cartesian_rows(c, Jc), info.min_fold_distance);
     if (fd < info.min_fold_distance) info.min_fold_distance = fd;
     if (k > 0) {
       const Scalar jump = (sol.value - prev).cwiseAbs().maxCoeff();
