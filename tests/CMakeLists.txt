@@ -57,6 +57,8 @@ ffplan_add_test(test_bounded SOURCES cpp/test_bounded.cpp)  # bounded work, coun
 target_compile_definitions(test_general_transform PRIVATE FFPLAN_TEST_SEPARATE_MAIN=1)
 # margin: joint ranges in the shape choice by maximum margin (brute-force grids)
 ffplan_add_test(test_margin_ranges SOURCES cpp/test_margin_ranges.cpp)
+# speed (#15 item 3): the general-mount reachable set against its previous implementation
+ffplan_add_test(test_general_reach SOURCES cpp/test_general_reach.cpp)
 
 # Suites that include ffplan/verify.hpp unconditionally (CVODE).
 if(TARGET ffplan::verify)

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "ffplan/work.hpp"
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -130,10 +131,15 @@ Result<AffineH<Scalar>> general_affine_h(const SystemParams<Scalar>& params, con
   return make_result(A);
 }
 
+// The error plan_general gives for this b4 (T = 1: the path does not depend on T); *fold_distance (if given): the
+// plan's min_fold_distance.
 template <class Scalar>
 ErrorCode general_try(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
-                      const Vector3<Scalar>& theta_fin, Scalar b4) {
-  return plan_general(params, theta_in, theta_fin, Scalar(1), b4).code();
+                      const Vector3<Scalar>& theta_fin, Scalar b4, Scalar* fold_distance = nullptr) {
+  GeneralDiagnostics<Scalar> dg;
+  const ErrorCode e = plan_general_with_shape(params, theta_in, theta_fin, Scalar(1), &b4, 1, 0, &dg).code();
+  if (fold_distance) *fold_distance = dg.min_fold_distance;
+  return e;
 }
 
 }  // namespace detail
@@ -246,21 +252,41 @@ struct GeneralReachability {
   }
 };
 
+/// Bisection of the ends of reachable_attitudes_general stops once they are bracketed to this width, rad: each
+/// end lies within it of a theta_0_fin whose probe fails.
+constexpr double kReachEndTolerance = 1e-10;
+/// Most refinement steps per end of reachable_attitudes_general (bisection takes 30 from the grid step to
+/// kReachEndTolerance, predicted fold ends fewer; a restart, when another b4 fraction passes where the first one
+/// failed, takes another round). Beyond it the end is kept with a wider bracket.
+constexpr int kReachRefineSteps = 240;
+
 namespace detail {
 
-// Feasibility of one theta_0_fin. level 0: v-domain only (exact per slice); level 1: also fold / sheet, trying the
-// b4 at the slice's midpoint, then at 1/4, 3/4, 1/8, 7/8 of it.
+// Feasibility of one theta_0_fin. level 0: v-domain only (exact per slice); level 1: also fold / sheet, passing if a
+// plan with the b4 at 1/2, 1/4, 3/4, 1/8 or 7/8 of the slice (kReachFractions) passes. `first` (an index into
+// kReachFractions) is tried first; the answer does not depend on it, only the b4 reported. With only_first, a
+// failure of that one fraction returns at once with partial = true (the others not tried: undecided); given that
+// partial probe of the same x and first as first_failed, the probe completes it without planning `first` again.
+// With best, every fraction is planned and the passing one with the largest min_fold_distance reported.
 template <class Scalar>
 struct ReachProbe {
   bool ok = false;
+  bool partial = false;  ///< failed only the fraction tried first (level 1, only_first): not decided
+  int frac = -1;         ///< the passing fraction (index into kReachFractions), -1 if none / level 0
   Scalar b4 = 0;
   Scalar dw = 0;
-  GeneralLimitAt<Scalar> why{};
+  Scalar fd = 1;  ///< min_fold_distance of the passing plan (level 1)
+  GeneralLimitAt<Scalar> why{};  ///< a failure's limit (level 1: the plan at the slice's midpoint)
+  ErrorCode mid = ErrorCode::Ok;  ///< partial: the midpoint plan's error if that was the fraction tried
 };
+
+constexpr double kReachFractions[5] = {0.5, 0.25, 0.75, 0.125, 0.875};
 
 template <class Scalar>
 ReachProbe<Scalar> reach_probe(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in, Scalar th1f,
-                               Scalar th2f, Scalar x, const B4Bounds<Scalar>& bounds, int level) {
+                               Scalar th2f, Scalar x, const B4Bounds<Scalar>& bounds, int level, int first = 0,
+                               bool only_first = false, const ReachProbe<Scalar>* first_failed = nullptr,
+                               bool best = false) {
   ReachProbe<Scalar> p;
   const Vector3<Scalar> tf(x, th1f, th2f);
   const auto A = general_affine_h(params, theta_in, tf);
@@ -280,19 +306,35 @@ ReachProbe<Scalar> reach_probe(const SystemParams<Scalar>& params, const Vector3
     p.ok = true;
     return p;
   }
-  const Scalar fr[5] = {Scalar(0.5), Scalar(0.25), Scalar(0.75), Scalar(0.125), Scalar(0.875)};
-  ErrorCode first = ErrorCode::Ok;
-  for (int i = 0; i < 5; ++i) {
-    const Scalar b4 = b.L + (b.U - b.L) * fr[i];
-    const ErrorCode e = general_try(params, theta_in, tf, b4);
+  if (first < 0 || first > 4) first = 0;
+  ErrorCode mid = ErrorCode::Ok;
+  if (first_failed && !first_failed->partial) first_failed = nullptr;
+  if (first_failed) mid = first_failed->mid;
+  for (int n = first_failed ? 1 : 0; n < 5; ++n) {
+    FFPLAN_WORK_HOOK();
+    const int i = n == 0 ? first : (n - 1 < first ? n - 1 : n);  // first, then the others in order
+    const Scalar b4 = b.L + (b.U - b.L) * Scalar(kReachFractions[i]);
+    Scalar fd = 1;
+    const ErrorCode e = general_try(params, theta_in, tf, b4, &fd);
     if (e == ErrorCode::Ok) {
+      if (!p.ok || fd > p.fd) {
+        p.b4 = b4;
+        p.frac = i;
+        p.fd = fd;
+      }
       p.ok = true;
-      p.b4 = b4;
+      if (!best) return p;
+      continue;
+    }
+    if (i == 0) mid = e;
+    if (only_first) {
+      p.partial = true;
+      p.mid = mid;
+      p.why.kind = limit_of<Scalar>(e);
       return p;
     }
-    if (i == 0) first = e;
   }
-  p.why.kind = limit_of<Scalar>(first);
+  if (!p.ok) p.why.kind = limit_of<Scalar>(mid);
   return p;
 }
 
@@ -302,8 +344,11 @@ ReachProbe<Scalar> reach_probe(const SystemParams<Scalar>& params, const Vector3
 /// enters Z(theta_fin), hence v_fin, w_fin and dw, non-affinely, so the feasible set need not be an interval (unlike
 /// the CM case): the range |u_fin - u_in| < pi rho_max^2 (|dw| <= pi) is scanned on n_grid points, the v-domain
 /// condition is decided exactly at each point (b_slice), and the fold / sheet conditions are checked by planning (a
-/// few b4 of the v-slice); every component's ends are refined by bisection and labelled with the limit met just
-/// outside. Components narrower than the grid step can be missed; `ok` is an inner approximation (b4 sampled).
+/// few b4 of the v-slice, at the grid points inside the v-domain set); every component's ends are refined by
+/// bisection to kReachEndTolerance and labelled with the limit met just outside. In the bisection of a checked end
+/// each step plans only the b4 fraction that passed last; the point found outside is then checked with all
+/// fractions (and the bisection goes on past it if one passes), so the end brackets a change of the full probe.
+/// Components narrower than the grid step can be missed; `ok` is an inner approximation (b4 sampled).
 template <class Scalar>
 Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemParams<Scalar>& params,
                                                                 const Vector3<Scalar>& theta_in, Scalar theta1_fin,
@@ -315,6 +360,7 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
   using std::fabs;
   using std::isfinite;
   using Out = GeneralReachability<Scalar>;
+  using Probe = detail::ReachProbe<Scalar>;
   const Status sb = detail::check_bounds(bounds);
   if (!sb) return {{}, sb};
   if (n_grid < 16 || n_grid > 20000) return make_error<Out>(ErrorCode::OptionInvalid, "n_grid must be in [16, 20000]");
@@ -331,48 +377,177 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
   R.scan_lo = x0 - half;
   R.scan_hi = x0 + half;
   R.n_grid = n_grid;
+  const Scalar tol = Scalar(kReachEndTolerance);
   for (int level = 0; level < 2; ++level) {
     int& nI = level == 0 ? R.n_v : R.n;
     GeneralReachInterval<Scalar>* I = level == 0 ? R.v : R.ok;
-    auto probe = [&](Scalar x) { return detail::reach_probe(params, theta_in, theta1_fin, theta2_fin, x, bounds, level); };
+    auto probe = [&](Scalar x, int first, bool only_first, const Probe* first_failed = nullptr, bool best = false) {
+      return detail::reach_probe(params, theta_in, theta1_fin, theta2_fin, x, bounds, level, first, only_first,
+                                 first_failed, best);
+    };
     auto xg = [&](int i) { return R.scan_lo + (R.scan_hi - R.scan_lo) * Scalar(i) / Scalar(n_grid - 1); };
-    auto refine = [&](Scalar in, Scalar out, GeneralLimitAt<Scalar>& lim) {
-      detail::ReachProbe<Scalar> pin = probe(in), pout = probe(out);
-      for (int it = 0; it < 60; ++it) {
+    // in passes, out fails the full probe. Each step plans only pin's fraction; an `out` that failed only that
+    // fraction is checked with all of them once the bracket is down to tol (and the search goes on past it if one
+    // passes). Steps: where the last two passing plans of that fraction approach a fold, min_fold_distance^2 is
+    // close to affine in theta_0_fin (fd ~ sqrt of the distance to the touching point), so its zero, extrapolated
+    // through them, is tried (tol / 4 beyond it, then tol / 4 before it); otherwise, or when that has not halved
+    // the bracket within 3 steps, bisection. Every step keeps a passing `in` and a failing `out`.
+    auto refine = [&](Scalar in, Probe pin, Scalar out, Probe pout, GeneralLimitAt<Scalar>& lim) {
+      Scalar out_all = out;  // the nearest point known to fail the full probe
+      Probe p_all = pout;
+      auto first = [&] { return pin.frac >= 0 ? pin.frac : 0; };
+      bool have_a = false;  // a second passing point (x_a, q_a = fd^2) of pin's fraction, before `in`
+      Scalar x_a = 0, q_a = 0;
+      Scalar w_ref = fabs(out - in), back = tol;
+      int slow = 0;  // steps since the bracket last halved; predictions stop at kSlow (bisection halves it)
+      constexpr int kSlow = 6;
+      bool overshot = false;  // the last step was a prediction that failed
+      bool have_e = false;    // a previous prediction xe_p, made at distance d_p from its `in`
+      Scalar xe_p = 0, d_p = 1;
+      for (int it = 0; it < kReachRefineSteps; ++it) {
         FFPLAN_WORK_HOOK();
-        const Scalar m = in + (out - in) / Scalar(2);
-        if (m == in || m == out) break;
-        const detail::ReachProbe<Scalar> pm = probe(m);
-        if (pm.ok) { in = m; pin = pm; } else { out = m; pout = pm; }
+        Scalar m = in + (out - in) / Scalar(2);
+        if (!(fabs(out - in) > tol) || m == in || m == out) {
+          if (!pout.partial) break;
+          // Another fraction may pass here: then the component goes on towards out_all, with the passing fraction of
+          // largest fold distance (the one likely to reach furthest), and a first prediction from the slope of q
+          // found for the last one.
+          const Probe pf = probe(out, first(), false, &pout, true);
+          if (!pf.ok) {
+            pout = pf;
+            break;
+          }
+          const Scalar dir = out_all > out ? Scalar(1) : Scalar(-1);
+          have_a = have_a && pin.fd * pin.fd < q_a;
+          const Scalar k = have_a ? fabs((pin.fd * pin.fd - q_a) / (in - x_a)) : Scalar(0);
+          in = out;
+          pin = pf;
+          out = out_all;
+          pout = p_all;
+          if (have_a) {  // (x_a, q_a) on the line of slope -k (towards out) through (in, fd^2)
+            x_a = in - dir * fabs(out - in);
+            q_a = pin.fd * pin.fd + k * fabs(out - in);
+          }
+          overshot = false;
+          have_e = false;
+          w_ref = fabs(out - in);
+          slow = 0;
+          continue;
+        }
+        bool predicted = false;
+        if (level == 1 && have_a && slow < kSlow) {
+          const Scalar q_b = pin.fd * pin.fd;
+          const Scalar slope = (q_b - q_a) / (in - x_a);
+          const Scalar dir = out > in ? Scalar(1) : Scalar(-1);
+          if (slope * dir < Scalar(0) && q_b < q_a) {
+            const Scalar xe = in - q_b / slope, d = fabs(xe - in);
+            Scalar c;
+            if ((out - xe) * dir > tol / Scalar(2)) {
+              // The prediction's error, from how far it moved since the last one (an error ~ d^2): aim inside by 4
+              // times that (half-way when unknown), 4 times further after an aim that failed; just beyond xe
+              // (tol / 4) once that is below tol / 4.
+              Scalar margin = have_e ? Scalar(4) * fabs(xe - xe_p) * (d / d_p) * (d / d_p) : d / Scalar(4);
+              if (overshot) margin = Scalar(4) * std::max({back, margin, tol / Scalar(8)});
+              c = margin > tol / Scalar(4) ? xe - dir * margin : xe + dir * tol / Scalar(4);
+              back = margin;
+              if (!overshot) {
+                have_e = true;
+                xe_p = xe;
+                d_p = d;
+              }
+            } else if (fabs(out - in) <= Scalar(64) * tol) {
+              // The detection comes before fd reaches 0: the end is just inside `out`. Aim tol / 2 inside it, 4 times
+              // further after an aim that failed.
+              back = overshot ? Scalar(4) * std::max(back, tol / Scalar(8)) : tol / Scalar(2);
+              c = out - dir * back;
+            } else {
+              c = m;  // xe beyond `out` with a wide bracket: the model is off, bisect
+            }
+            if (c != m && (c - in) * dir > Scalar(0) && (out - c) * dir > Scalar(0) && d > Scalar(0)) {
+              m = c;
+              predicted = true;
+            }
+          }
+        }
+        const Probe pm = probe(m, first(), true);
+        overshot = predicted && !pm.ok;
+        if (pm.ok) {
+          if (pm.frac == pin.frac) {
+            have_a = true;
+            x_a = in;
+            q_a = pin.fd * pin.fd;
+          }
+          in = m;
+          pin = pm;
+        } else {
+          out = m;
+          pout = pm;
+          if (!pm.partial) {
+            out_all = m;
+            p_all = pm;
+          }
+        }
+        if (fabs(out - in) <= w_ref / Scalar(2)) {
+          w_ref = fabs(out - in);
+          slow = 0;
+        } else {
+          ++slow;
+        }
+      }
+      if (pout.partial) {  // steps exhausted with `out` undecided: decide it (the bracket may then be wider than tol)
+        const Probe pf = probe(out, first(), false, &pout);
+        if (pf.ok) {
+          in = out;
+          pin = pf;
+          pout = p_all;
+        } else {
+          pout = pf;
+        }
       }
       lim = pout.why;
       if (fabs(pout.dw - pin.dw) > pi<Scalar>()) lim.kind = GeneralLimit::WBranch;
       return in;
     };
-    bool prev_ok = false;
+    bool prev_ok = false, prev_probed = false, start_out_probed = false;
+    Probe prev{}, start_in{}, start_out{};
     int start = -1;
     for (int i = 0; i <= n_grid; ++i) {
-      bool ok = false;
+      FFPLAN_WORK_HOOK();
+      bool ok = false, probed = false;
+      Probe cur{};
       if (i < n_grid) {
         // Level 1 only where level 0 holds (cheap prefilter).
         bool inside_v = level == 1 ? false : true;
         if (level == 1)
           for (int j = 0; j < R.n_v; ++j)
             if (xg(i) > R.v[j].lo && xg(i) < R.v[j].hi) inside_v = true;
-        ok = inside_v && probe(xg(i)).ok;
+        if (inside_v) {
+          cur = probe(xg(i), prev_ok ? prev.frac : 0, false);
+          probed = true;
+          ok = cur.ok;
+        }
       }
-      if (ok && !prev_ok) start = i;
+      if (ok && !prev_ok) {
+        start = i;
+        start_in = cur;
+        start_out = prev;
+        start_out_probed = prev_probed;
+      }
       if (!ok && prev_ok) {
         if (nI == kMaxReachIntervals) {
           R.truncated = true;
         } else {
           GeneralReachInterval<Scalar>& J = I[nI++];
-          J.lo = start > 0 ? refine(xg(start), xg(start - 1), J.at_lo) : xg(0);
-          J.hi = i < n_grid ? refine(xg(i - 1), xg(i), J.at_hi) : xg(n_grid - 1);
-          const detail::ReachProbe<Scalar> pm = probe((J.lo + J.hi) / Scalar(2));
-          J.b4_mid = pm.b4;
+          J.lo = start > 0 ? refine(xg(start), start_in, xg(start - 1),
+                                    start_out_probed ? start_out : probe(xg(start - 1), 0, false), J.at_lo)
+                           : xg(0);
+          J.hi = i < n_grid ? refine(xg(i - 1), prev, xg(i), probed ? cur : probe(xg(i), 0, false), J.at_hi)
+                            : xg(n_grid - 1);
+          J.b4_mid = probe((J.lo + J.hi) / Scalar(2), 0, false).b4;
         }
       }
+      prev = cur;
+      prev_probed = probed;
       prev_ok = ok;
     }
   }
