@@ -13,6 +13,8 @@
 #include <ffplan/time_optimal.hpp>
 #include <ffplan/verify.hpp>
 
+#include "../tests/cpp/general_reach_reference.hpp"  // the previous general-mount reachable set (row 8)
+
 using namespace ffplan;
 using Clock = std::chrono::steady_clock;
 
@@ -334,6 +336,24 @@ int main() {
     std::snprintf(note, sizeof note, "%d segments (brute force: %d); first call %.2f ms (mean(h) table cold)",
                   first.ok() ? first.value.n : 0, n_brute, t_cold * 1e3);
     row("plan_maneuver() to 60 deg, |q| <= 170 deg", t_warm, "brute-force waypoints, reachable_attitudes()", t_brute, note);
+  }
+
+  // 8. The general-mount reachable set (#15 item 3): Table 1 with r0 = 0.5 m, the paper's start, (60, 70) deg, against
+  //    the previous search (tests/cpp/general_reach_reference.hpp: all five b4 fractions planned at every probe, every
+  //    end bisected 60 times). Both run today's plan_general, so the ratio is the search's share only; the speed-up
+  //    of plan_general itself (fold-distance bounds, shared sines) comes on top of it.
+  {
+    SystemParams<double> po = p;
+    po.r(0) = 0.5;
+    const auto R = reachable_attitudes_general(po, a, 60 * d, 70 * d).value;
+    const double t_new = median_time([&] { g_sink = g_sink + reachable_attitudes_general(po, a, 60 * d, 70 * d).value.ok[0].lo; }, 5);
+    const auto Q = ffplan_ref::ref_reach(po, a, 60 * d, 70 * d);
+    const double t_old = median_time([&] { g_sink = g_sink + ffplan_ref::ref_reach(po, a, 60 * d, 70 * d).ok[0].lo; }, 3);
+    double dmax = 0;
+    for (int i = 0; i < R.n && i < Q.n; ++i) dmax = std::max({dmax, std::fabs(R.ok[i].lo - Q.ok[i].lo), std::fabs(R.ok[i].hi - Q.ok[i].hi)});
+    std::snprintf(note, sizeof note, "(%.4f, %.4f) deg, %s / %s; %d / %d components, ends differ by %.1e rad (goal: < 20 ms)",
+                  R.ok[0].lo / d, R.ok[0].hi / d, to_string(R.ok[0].at_lo.kind), to_string(R.ok[0].at_hi.kind), R.n, Q.n, dmax);
+    row("reachable_attitudes_general() r0 = 0.5 m", t_new, "previous search (5 b4 per probe, 60 bisections)", t_old, note);
   }
   return 0;
 }
