@@ -386,12 +386,13 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
                                  first_failed, best);
     };
     auto xg = [&](int i) { return R.scan_lo + (R.scan_hi - R.scan_lo) * Scalar(i) / Scalar(n_grid - 1); };
-    // in passes, out fails the full probe. Each step plans only pin's fraction; an `out` that failed only that
-    // fraction is checked with all of them once the bracket is down to tol (and the search goes on past it if one
-    // passes). Steps: where the last two passing plans of that fraction approach a fold, min_fold_distance^2 is
-    // close to affine in theta_0_fin (fd ~ sqrt of the distance to the touching point), so its zero, extrapolated
-    // through them, is tried (tol / 4 beyond it, then tol / 4 before it); otherwise, or when that has not halved
-    // the bracket within 3 steps, bisection. Every step keeps a passing `in` and a failing `out`.
+    // in passes, out fails the full probe. Each step plans only pin's fraction. Where its plans approach a fold,
+    // min_fold_distance^2 is close to affine in theta_0_fin (fd ~ sqrt of the distance to the touching point), so
+    // its zero, extrapolated through the last two passing plans of that fraction, is tried (inside it by 4 times its
+    // estimated error, then tol / 4 beyond it); otherwise, or when that has not halved the bracket within 6 steps,
+    // bisection. A failure of that fraction near a fold (fd < kFoldRefineBelow), or once the bracket is down to tol,
+    // is completed with the other fractions; if one passes there, the search goes on with it towards the nearest
+    // point known to fail the full probe. Every step keeps a passing `in` and a failing `out`.
     auto refine = [&](Scalar in, Probe pin, Scalar out, Probe pout, GeneralLimitAt<Scalar>& lim) {
       Scalar out_all = out;  // the nearest point known to fail the full probe
       Probe p_all = pout;
@@ -404,34 +405,37 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
       bool overshot = false;  // the last step was a prediction that failed
       bool have_e = false;    // a previous prediction xe_p, made at distance d_p from its `in`
       Scalar xe_p = 0, d_p = 1;
+      // Another fraction passes at `out` (pf, the full probe there): the component goes on towards out_all, with the
+      // passing fraction of largest fold distance (the one likely to reach furthest), and a first prediction from
+      // the slope of fd^2 found for the last one.
+      auto go_on = [&](const Probe& pf) {
+        const Scalar dir = out_all > out ? Scalar(1) : Scalar(-1);
+        have_a = have_a && pin.fd * pin.fd < q_a;
+        const Scalar k = have_a ? fabs((pin.fd * pin.fd - q_a) / (in - x_a)) : Scalar(0);
+        in = out;
+        pin = pf;
+        out = out_all;
+        pout = p_all;
+        if (have_a) {  // (x_a, q_a) on the line of slope -k (towards out) through (in, fd^2)
+          x_a = in - dir * fabs(out - in);
+          q_a = pin.fd * pin.fd + k * fabs(out - in);
+        }
+        overshot = false;
+        have_e = false;
+        w_ref = fabs(out - in);
+        slow = 0;
+      };
       for (int it = 0; it < kReachRefineSteps; ++it) {
         FFPLAN_WORK_HOOK();
         Scalar m = in + (out - in) / Scalar(2);
         if (!(fabs(out - in) > tol) || m == in || m == out) {
           if (!pout.partial) break;
-          // Another fraction may pass here: then the component goes on towards out_all, with the passing fraction of
-          // largest fold distance (the one likely to reach furthest), and a first prediction from the slope of q
-          // found for the last one.
           const Probe pf = probe(out, first(), false, &pout, true);
           if (!pf.ok) {
             pout = pf;
             break;
           }
-          const Scalar dir = out_all > out ? Scalar(1) : Scalar(-1);
-          have_a = have_a && pin.fd * pin.fd < q_a;
-          const Scalar k = have_a ? fabs((pin.fd * pin.fd - q_a) / (in - x_a)) : Scalar(0);
-          in = out;
-          pin = pf;
-          out = out_all;
-          pout = p_all;
-          if (have_a) {  // (x_a, q_a) on the line of slope -k (towards out) through (in, fd^2)
-            x_a = in - dir * fabs(out - in);
-            q_a = pin.fd * pin.fd + k * fabs(out - in);
-          }
-          overshot = false;
-          have_e = false;
-          w_ref = fabs(out - in);
-          slow = 0;
+          go_on(pf);
           continue;
         }
         bool predicted = false;
@@ -482,9 +486,19 @@ Result<GeneralReachability<Scalar>> reachable_attitudes_general(const SystemPara
         } else {
           out = m;
           pout = pm;
-          if (!pm.partial) {
+          if (pm.partial && pin.fd < Scalar(kFoldRefineBelow)) {
+            // Near a fold end: decide the full probe here at once, so that the end of a fraction that another one
+            // outlasts is not refined further.
+            const Probe pf = probe(m, first(), false, &pm, true);
+            if (pf.ok) {
+              go_on(pf);
+              continue;
+            }
+            pout = pf;
+          }
+          if (!pout.partial) {
             out_all = m;
-            p_all = pm;
+            p_all = pout;
           }
         }
         if (fabs(out - in) <= w_ref / Scalar(2)) {
