@@ -144,11 +144,13 @@ Status general_continue(GeneralPlan<Scalar>& pl) {
     const Scalar fd_next = fold_distance_or_bound(pl.c, pl.knots[k + 1], below);
     if ((fd_prev < fd_next ? fd_prev : fd_next) < below) {
       Vector3<Scalar> th = pl.knots[k];
+      Trig3<Scalar> tr = trig3(th);  // of th, reused by the next inverse
       for (int j = 1; j < kFoldRefine; ++j) {
         const Scalar s = (Scalar(k) + Scalar(j) / Scalar(kFoldRefine)) / Scalar(kGeneralKnots - 1);
-        const auto sol = general_inverse(pl.c, pl.g_s(s), pl.v_s(s), pl.w_in + dw * s, th);
+        const auto sol = general_inverse_trig(pl.c, pl.g_s(s), pl.v_s(s), pl.w_in + dw * s, th, &tr,
+                                              GeneralInverseOptions<Scalar>{}, &tr);
         if (!sol.ok()) return grazes();
-        const Matrix3<Scalar> Jc = general_cartesian_jacobian(pl.c, sol.value);
+        const Matrix3<Scalar> Jc = cartesian_jacobian_of(pl.c, tr);  // tr: of sol.value
         if ((Jc.determinant() > Scalar(0) ? 1 : -1) != pl.det_sign) return grazes();
         th = sol.value;
         const Scalar fd = inverse_condition_or_bound(scale_cartesian_rows(pl.c, Jc), pl.min_fold_distance);

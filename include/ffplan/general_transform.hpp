@@ -406,7 +406,16 @@ Vector3<Scalar> inverse_residual(const GeneralCoefficients<Scalar>& c, const Vec
 template <class Scalar>
 Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Scalar u, Scalar v, Scalar w,
                                         const Vector3<Scalar>& theta_guess,
-                                        const GeneralInverseOptions<Scalar>& opt = GeneralInverseOptions<Scalar>{}) {
+                                        const GeneralInverseOptions<Scalar>& opt = GeneralInverseOptions<Scalar>{});
+
+namespace detail {
+// general_inverse with the sines and cosines of theta_guess given (guess_trig, or nullptr: computed) and those of the
+// solution returned in *trig_out (on success), for a continuation that needs them next (the same operations, so
+// bit-identical results).
+template <class Scalar>
+Result<Vector3<Scalar>> general_inverse_trig(const GeneralCoefficients<Scalar>& c, Scalar u, Scalar v, Scalar w,
+                                             const Vector3<Scalar>& theta_guess, const Trig3<Scalar>* guess_trig,
+                                             const GeneralInverseOptions<Scalar>& opt, Trig3<Scalar>* trig_out) {
   using std::cos;
   using std::fabs;
   using std::isfinite;
@@ -433,12 +442,16 @@ Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Sc
   const Scalar su = fabs(c.e0) + fabs(c.e1) + fabs(c.e2);
   const Scalar sz = c.rho_max;
   V3 th = theta_guess;
-  detail::Trig3<Scalar> tr = detail::trig3(th);  // of th, for its residual and then its Jacobian
+  detail::Trig3<Scalar> tr = guess_trig ? *guess_trig : detail::trig3(th);  // of th, for its residual and Jacobian
+  auto done = [&] {
+    if (trig_out) *trig_out = tr;
+    return make_result(th);
+  };
   V3 r = detail::inverse_residual(c, th, tr, u, zt, su, sz);
   Scalar f = r.squaredNorm();
   for (int it = 0; it < opt.max_iterations; ++it) {
     FFPLAN_WORK_HOOK();
-    if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return make_result(th);
+    if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return done();
     Matrix3<Scalar> J = detail::cartesian_jacobian_of(c, tr);
     J.row(0) /= su;
     J.row(1) /= sz;
@@ -471,14 +484,23 @@ Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Sc
       lambda /= Scalar(2);
     }
     if (!accepted) {
-      if (r.cwiseAbs().maxCoeff() <= Scalar(100) * opt.tolerance) return make_result(th);  // at round-off level
+      if (r.cwiseAbs().maxCoeff() <= Scalar(100) * opt.tolerance) return done();  // at round-off level
       return make_error<V3>(ErrorCode::NoConvergence,
                             "Newton inverse stalled (no descent step): (u, v, w) is not reached from this start");
     }
   }
-  if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return make_result(th);
+  if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return done();
   return make_error<V3>(ErrorCode::NoConvergence, "Newton inverse did not converge within max_iterations");
 }
+}  // namespace detail
+
+template <class Scalar>
+Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Scalar u, Scalar v, Scalar w,
+                                        const Vector3<Scalar>& theta_guess, const GeneralInverseOptions<Scalar>& opt) {
+  return detail::general_inverse_trig(c, u, v, w, theta_guess, static_cast<const detail::Trig3<Scalar>*>(nullptr),
+                                      opt, static_cast<detail::Trig3<Scalar>*>(nullptr));
+}
+
 
 /// Outcome of tracking a path.
 template <class Scalar>
@@ -511,17 +533,19 @@ Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& 
   if (!(max_jump > Scalar(0)) || !(max_jump < std::numeric_limits<Scalar>::infinity()))
     return make_error<TrackInfo<Scalar>>(ErrorCode::ToleranceInvalid, "max_jump must be finite and > 0 rad");
   Vector3<Scalar> prev = theta_start;
+  detail::Trig3<Scalar> prev_trig = detail::trig3(prev), th_trig;  // sines and cosines of prev and th, reused
   Vector3<Scalar> prev_target = uvw[0];
-  Scalar prev_det = general_cartesian_jacobian(c, theta_start).determinant();
+  Scalar prev_det = detail::cartesian_jacobian_of(c, prev_trig).determinant();
   for (int k = 0; k < n; ++k) {
     Result<Vector3<Scalar>> sol;
     for (int nsub = 1; nsub <= max_substeps; nsub *= 2) {  // 1 + 2 + ... <= 2 max_substeps - 1 inverses (no overflow)
       Vector3<Scalar> th = prev;
+      th_trig = prev_trig;
       bool ok = true;
       for (int s = 1; s <= nsub && ok; ++s) {
         const Vector3<Scalar> tgt =
             (k == 0) ? uvw[0] : Vector3<Scalar>(prev_target + (uvw[k] - prev_target) * (Scalar(s) / Scalar(nsub)));
-        sol = general_inverse(c, tgt(0), tgt(1), tgt(2), th, opt);
+        sol = detail::general_inverse_trig(c, tgt(0), tgt(1), tgt(2), th, &th_trig, opt, &th_trig);
         ok = sol.ok();
         if (ok) th = sol.value;
         if (!ok && (sol.code() == ErrorCode::InverseOutOfDomain || sol.code() == ErrorCode::AngleNotFinite)) {
@@ -539,7 +563,7 @@ Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& 
       info.solved = k;
       return Out{info, sol.status};
     }
-    const Matrix3<Scalar> Jc = general_cartesian_jacobian(c, sol.value);
+    const Matrix3<Scalar> Jc = detail::cartesian_jacobian_of(c, th_trig);  // th_trig: of sol.value
     const Scalar det = Jc.determinant();
     if ((det > Scalar(0)) != (prev_det > Scalar(0)) && k > 0) {
       info.solved = k;
@@ -561,6 +585,7 @@ Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& 
     }
     theta_out[k] = sol.value;
     prev = sol.value;
+    prev_trig = th_trig;
     prev_target = uvw[k];
     prev_det = det;
     info.solved = k + 1;
