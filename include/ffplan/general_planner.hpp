@@ -106,9 +106,13 @@ Status general_setup(GeneralPlan<Scalar>& pl, const SystemParams<Scalar>& params
   return Status::success();
 }
 
-// Stage 2: the joint path by Newton continuation on the fixed knot grid, from theta_in.
+// Stage 2: the joint path by Newton continuation on the fixed knot grid, from theta_in. nearest_first (the reachable
+// set's probes): the knot intervals near a fold are re-checked in order of their knots' fold distance, smallest
+// first, so that a plan grazing the fold fails after one re-check rather than after all those before it. The outcome
+// and, for a passing plan, every field are the same in either order (min_fold_distance is the minimum of the exact
+// values below it, whatever the order); a failing plan's min_fold_distance is then the part seen before the failure.
 template <class Scalar>
-Status general_continue(GeneralPlan<Scalar>& pl) {
+Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false) {
   const Scalar dw = pl.w_fin - pl.w_in;
   Vector3<Scalar> uvw[kGeneralKnots];
   for (int i = 0; i < kGeneralKnots; ++i) {
@@ -139,25 +143,48 @@ Status general_continue(GeneralPlan<Scalar>& pl) {
   // knots miss). Where a knot interval comes close to a fold, re-check it on kFoldRefine sub-points by continuation.
   // (fold_distance_or_bound: the exact fold distance only where it may be below the threshold.)
   const Scalar below = Scalar(kFoldRefineBelow);
+  auto recheck = [&](int k) {  // knot interval (k, k + 1) on kFoldRefine sub-intervals; false: it grazes
+    Vector3<Scalar> th = pl.knots[k];
+    Trig3<Scalar> tr = trig3(th);  // of th, reused by the next inverse
+    for (int j = 1; j < kFoldRefine; ++j) {  // (no work hook: plan_general's count as before; the inverse has one)
+      const Scalar s = (Scalar(k) + Scalar(j) / Scalar(kFoldRefine)) / Scalar(kGeneralKnots - 1);
+      const auto sol = general_inverse_trig(pl.c, pl.g_s(s), pl.v_s(s), pl.w_in + dw * s, th, &tr,
+                                            GeneralInverseOptions<Scalar>{}, &tr);
+      if (!sol.ok()) return false;
+      const Matrix3<Scalar> Jc = cartesian_jacobian_of(pl.c, tr);  // tr: of sol.value
+      if ((Jc.determinant() > Scalar(0) ? 1 : -1) != pl.det_sign) return false;
+      th = sol.value;
+      const Scalar fd = inverse_condition_or_bound(scale_cartesian_rows(pl.c, Jc), pl.min_fold_distance);
+      if (fd < pl.min_fold_distance) pl.min_fold_distance = fd;
+    }
+    return true;
+  };
+  int order[kGeneralKnots - 1];  // nearest_first: the intervals to re-check, sorted by their knots' fold distance
+  Scalar key[kGeneralKnots - 1];
+  int n_order = 0;
   Scalar fd_prev = fold_distance_or_bound(pl.c, pl.knots[0], below);
   for (int k = 0; k + 1 < kGeneralKnots; ++k) {
     const Scalar fd_next = fold_distance_or_bound(pl.c, pl.knots[k + 1], below);
-    if ((fd_prev < fd_next ? fd_prev : fd_next) < below) {
-      Vector3<Scalar> th = pl.knots[k];
-      Trig3<Scalar> tr = trig3(th);  // of th, reused by the next inverse
-      for (int j = 1; j < kFoldRefine; ++j) {
-        const Scalar s = (Scalar(k) + Scalar(j) / Scalar(kFoldRefine)) / Scalar(kGeneralKnots - 1);
-        const auto sol = general_inverse_trig(pl.c, pl.g_s(s), pl.v_s(s), pl.w_in + dw * s, th, &tr,
-                                              GeneralInverseOptions<Scalar>{}, &tr);
-        if (!sol.ok()) return grazes();
-        const Matrix3<Scalar> Jc = cartesian_jacobian_of(pl.c, tr);  // tr: of sol.value
-        if ((Jc.determinant() > Scalar(0) ? 1 : -1) != pl.det_sign) return grazes();
-        th = sol.value;
-        const Scalar fd = inverse_condition_or_bound(scale_cartesian_rows(pl.c, Jc), pl.min_fold_distance);
-        if (fd < pl.min_fold_distance) pl.min_fold_distance = fd;
+    const Scalar fd_min = fd_prev < fd_next ? fd_prev : fd_next;
+    if (fd_min < below) {
+      if (!nearest_first) {
+        if (!recheck(k)) return grazes();
+      } else {  // insertion into the sorted list (at most kGeneralKnots - 1 entries)
+        int i = n_order++;
+        for (; i > 0 && key[i - 1] > fd_min; --i) {
+          FFPLAN_WORK_HOOK();
+          key[i] = key[i - 1];
+          order[i] = order[i - 1];
+        }
+        key[i] = fd_min;
+        order[i] = k;
       }
     }
     fd_prev = fd_next;
+  }
+  for (int i = 0; i < n_order; ++i) {
+    FFPLAN_WORK_HOOK();
+    if (!recheck(order[i])) return grazes();
   }
   pl.end_mismatch = (pl.knots[kGeneralKnots - 1] - pl.theta_fin).cwiseAbs().maxCoeff();
   if (!(pl.end_mismatch <= Scalar(kSheetTolerance)))
