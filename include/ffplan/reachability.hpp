@@ -124,9 +124,9 @@ bool mid_ok(const AffineH<Scalar>& A, Scalar x, Scalar* n_mid = nullptr) {
 /// The b_4 interval for one theta_0_fin = x, with its limiting constraints. `L > U` means empty.
 template <class Scalar>
 struct BSlice {
-  Scalar L, U;
+  Scalar L = 0, U = 0;  ///< the b_4 window (L > U: empty)
   ActiveConstraint<Scalar> aL, aU;
-  bool mid_ok;  ///< |h(w_mid)| < 1 (at s = 1/2, hb = 0 and b_4 has no influence)
+  bool mid_ok = false;  ///< |h(w_mid)| < 1 (at s = 1/2, hb = 0 and b_4 has no influence)
   /// dL / dx and dU / dx: the slope of the active bound (an affine function of x, as every bound (a - N(s)) / C(s)
   /// is), so a subgradient of the convex L and a supergradient of the concave U; 0 where a b_4 bound is active.
   Scalar dL = 0, dU = 0;
@@ -522,10 +522,15 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
       return detail::bisect_boundary([&](Scalar x) { return detail::mid_ok(A, x); }, e_in, e, &capped);
     return detail::boundary_root(width_slope, xs, ws, gs, e, &capped);
   };
+  // The last positive-width window of each end's search (reused below when the end is that point).
+  Scalar end_x[2];
+  detail::BSlice<Scalar> end_b[2];
   R.lo = end_of(xa);
-  const Scalar lo_x = last_x;
-  const detail::BSlice<Scalar> lo_b = last;
+  end_x[0] = last_x;
+  end_b[0] = last;
   R.hi = end_of(xb);
+  end_x[1] = last_x;
+  end_b[1] = last;
   if (capped)
     return make_error<Reachability<Scalar>>(ErrorCode::WorkLimit,
                                             "reachable_attitudes: an end of the interval did not converge in 200 steps");
@@ -543,8 +548,7 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
       const detail::BSlice<Scalar> b = detail::b_slice(A, x_in, bounds);
       end.b4 = (b.L + b.U) / Scalar(2);
     } else {
-      const Scalar x_known = e == 0 ? lo_x : last_x;
-      const detail::BSlice<Scalar> b = end.theta0 == x_known ? (e == 0 ? lo_b : last) : detail::b_slice(A, end.theta0, bounds);
+      const detail::BSlice<Scalar> b = end.theta0 == end_x[e] ? end_b[e] : detail::b_slice(A, end.theta0, bounds);
       end.b4 = (b.L + b.U) / Scalar(2);
       end.lower = b.aL;
       end.upper = b.aU;
