@@ -514,7 +514,7 @@ Result<Reachability<Scalar>> reachable_attitudes(const SystemParams<Scalar>& par
   // test mid_ok can still change (a positive width there is positive up to e, by concavity), so they are bisected
   // with mid_ok alone: no b_slice per step. The point found is the one a bisection of {width > 0} finds wherever
   // the two tests agree, and within the ulps in any case (16 eps max(1, |e|)). Otherwise the end is the width's
-  // root: safeguarded false position from xs.
+  // root: the safeguarded tangent / chord search of boundary_root from xs.
   auto end_of = [&](Scalar e) {
     const Scalar e_in = e + (xs > e ? Scalar(1) : Scalar(-1)) * Scalar(16) * std::numeric_limits<Scalar>::epsilon() *
                                 (fabs(e) > Scalar(1) ? fabs(e) : Scalar(1));

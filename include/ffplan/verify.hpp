@@ -188,7 +188,8 @@ class OdeIntegrator {
             return make_error<OdeStats>(ErrorCode::SolverFailure, "CVODE could not interpolate its solution");
           src = dky_;
         }
-        for (int j = 0; j < N; ++j) yi(j) = static_cast<double>(N_VGetArrayPointer(src)[j]);
+        const sunrealtype* ys = detail::FixedNVector<N>::D(src);
+        for (int j = 0; j < N; ++j) yi(j) = static_cast<double>(ys[j]);
         observe(i, ti, yi);
         ++i;
         ti = (i >= n - 1) ? T : T * double(i) / double(n - 1);
@@ -217,12 +218,14 @@ class OdeIntegrator {
       return -1;
     }
     double x[N], dx[N];
-    for (int i = 0; i < N; ++i) x[i] = static_cast<double>(N_VGetArrayPointer(y)[i]);
+    const sunrealtype* Y = detail::FixedNVector<N>::D(y);  // CVODE's vectors are clones of y_: FixedNVector<N>
+    for (int i = 0; i < N; ++i) x[i] = static_cast<double>(Y[i]);
     if (!c.eval(c.obj, static_cast<double>(t), x, dx)) {
       c.failed = true;
       return -1;
     }
-    for (int i = 0; i < N; ++i) N_VGetArrayPointer(ydot)[i] = static_cast<sunrealtype>(dx[i]);
+    sunrealtype* Ydot = detail::FixedNVector<N>::D(ydot);
+    for (int i = 0; i < N; ++i) Ydot[i] = static_cast<sunrealtype>(dx[i]);
     return 0;
   }
 
@@ -236,11 +239,11 @@ class OdeIntegrator {
 #endif
       if (!ctx_) return Status::error(ErrorCode::SolverFailure, "SUNContext_Create failed");
     }
+    if (!y_) y_ = detail::FixedNVector<N>::make(ctx_);
+    if (y_ && !dky_) dky_ = N_VClone(y_);
+    if (!y_ || !dky_) return Status::error(ErrorCode::SolverFailure, "CVODE could not be set up (out of memory)");
+    for (int i = 0; i < N; ++i) detail::FixedNVector<N>::D(y_)[i] = static_cast<sunrealtype>(y0(i));
     if (!mem_) {
-      if (!y_) y_ = detail::FixedNVector<N>::make(ctx_);
-      if (y_ && !dky_) dky_ = N_VClone(y_);
-      if (!y_ || !dky_) return Status::error(ErrorCode::SolverFailure, "CVODE could not be set up (out of memory)");
-      for (int i = 0; i < N; ++i) N_VGetArrayPointer(y_)[i] = static_cast<sunrealtype>(y0(i));
       void* mem = CVodeCreate(CV_ADAMS, ctx_);
       if (!mem) return Status::error(ErrorCode::SolverFailure, "CVODE could not be set up (out of memory)");
       detail::silence_sundials(ctx_, mem);
@@ -253,7 +256,6 @@ class OdeIntegrator {
       }
       mem_ = mem;
     } else {
-      for (int i = 0; i < N; ++i) N_VGetArrayPointer(y_)[i] = static_cast<sunrealtype>(y0(i));
       if (CVodeReInit(mem_, 0, y_) != CV_SUCCESS) return Status::error(ErrorCode::SolverFailure, "CVODE rejected its settings");
     }
     // The step budget is counted by integrate() (one CVode call per step); CVODE's own limit stays out of the way.

@@ -4,8 +4,11 @@
 // integral of its right-hand side, taken by composite Simpson on 2^16 intervals of the plan's q(t), q_dot(t).
 #include <catch2/catch.hpp>
 
+#include <random>
 #include <thread>
 #include <vector>
+
+#include <nvector/nvector_serial.h>
 
 #include <ffplan/ffplan.hpp>
 #include <ffplan/general_planner.hpp>
@@ -120,10 +123,6 @@ TEST_CASE("verify_attitude from several threads: each has its own verifier, resu
 
 // The fixed-size N_Vector (sundials_fixed.hpp) against SUNDIALS' own serial vector, operation by operation, on
 // random data: the second implementation is the reference.
-#include <nvector/nvector_serial.h>
-
-#include <random>
-
 namespace {
 template <int N>
 void check_fixed_vector_ops() {
