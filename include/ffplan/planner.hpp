@@ -230,29 +230,59 @@ Result<CmPath<Scalar>> cm_path_unchecked(const SystemParams<Scalar>& params, con
   return detail::cm_path_unchecked(a.value, params, theta_in, theta_fin, e, n_e);
 }
 
+namespace detail {
+
+template <class Scalar>
+Scalar clamp_unit(Scalar x) {
+  return x < Scalar(0) ? Scalar(0) : (x > Scalar(1) ? Scalar(1) : x);
+}
+
+// Eq. 26 with phi = theta_2 - theta_1 - 2 pi turns = sign * arccos(h) (h clamped to [-1, 1]): phi and sin(phi).
+template <class Scalar>
+void cm_phi(const CmPath<Scalar>& pl, Scalar& h, Scalar& phi, Scalar& sphi) {
+  using std::acos;
+  using std::sqrt;
+  if (h > Scalar(1)) h = Scalar(1);
+  if (h < Scalar(-1)) h = Scalar(-1);
+  const Scalar sg = Scalar(pl.branch.sign);
+  phi = sg * acos(h);
+  sphi = sg * sqrt((Scalar(1) - h) * (Scalar(1) + h));
+}
+
+// Eq. 26a relative to the start: alpha_0 d theta_0 = d u - alpha_2 d theta_2 - alpha_3 d sin(phi), with
+// du = u - u_in and dth2 = theta_2 - theta_2,in.
+template <class Scalar>
+Scalar cm_theta0(const CmPath<Scalar>& pl, Scalar du, Scalar dth2, Scalar sphi) {
+  const CmCoefficients<Scalar>& a = pl.alpha;
+  return pl.theta_in(0) + (du - a.alpha2 * dth2 - a.alpha3 * (sphi - pl.sin_phi_in)) / a.alpha0;
+}
+
+}  // namespace detail
+
+/// theta_0 alone of a CM path at s (clamped to [0, 1]): evaluate_path(pl, s).theta(0) by the same operations,
+/// without the other angles and the derivatives (Eq. 26a).
+template <class Scalar>
+Scalar path_theta0(const CmPath<Scalar>& pl, Scalar s) {
+  s = detail::clamp_unit(s);
+  const Scalar dw = pl.w_fin - pl.w_in;
+  Scalar h = pl.h_s(s), phi, sphi;
+  detail::cm_phi(pl, h, phi, sphi);
+  return detail::cm_theta0(pl, pl.g_s(s) - pl.alpha.alpha1 * dw * s, dw * s + (phi - pl.phi_in), sphi);  // Eq. 26a
+}
+
 /// The point of a CM path at s (clamped to [0, 1]): Eq. 26 along u(w), with derivatives in s.
 template <class Scalar>
 PathPoint<Scalar> evaluate_path(const CmPath<Scalar>& pl, Scalar s) {
-  using std::acos;
-  using std::sin;
-  using std::sqrt;
   const CmCoefficients<Scalar>& a = pl.alpha;
-  if (s < Scalar(0)) s = Scalar(0);
-  if (s > Scalar(1)) s = Scalar(1);
+  s = detail::clamp_unit(s);
   const Scalar dw = pl.w_fin - pl.w_in;
   Scalar G[3], Hh[3];
   pl.g_s.eval_derivatives(s, G);  // Eq. 28 and its s-derivatives
   pl.h_s.eval_derivatives(s, Hh);
-  Scalar h = Hh[0];
-  if (h > Scalar(1)) h = Scalar(1);
-  if (h < Scalar(-1)) h = Scalar(-1);
+  Scalar h = Hh[0], phi, sphi;
+  detail::cm_phi(pl, h, phi, sphi);  // Eq. 26
   const Scalar h_s = Hh[1], h_ss = Hh[2];
-  // Eq. 26 with phi = theta_2 - theta_1 - 2 pi turns = sign * arccos(h).
-  const Scalar sg = Scalar(pl.branch.sign);
-  const Scalar phi = sg * acos(h);
-  const Scalar sphi = sg * sqrt((Scalar(1) - h) * (Scalar(1) + h));
   const Scalar cphi = h;
-  const Scalar sphi_in = pl.sin_phi_in;
   // cos(phi) = h  =>  -sin(phi) phi_s = h_s,  -sin(phi) phi_ss - cos(phi) phi_s^2 = h_ss.
   const Scalar phi_s = -h_s / sphi;
   const Scalar phi_ss = -(h_ss + cphi * phi_s * phi_s) / sphi;
@@ -265,8 +295,7 @@ PathPoint<Scalar> evaluate_path(const CmPath<Scalar>& pl, Scalar s) {
   p.h = h;
   const Scalar dth2 = dw * s + (phi - pl.phi_in);  // theta_2 - theta_2,in (Eq. 26c)
   const Scalar th2_s = dw + phi_s, th2_ss = phi_ss;
-  // Eq. 26a relative to the start: alpha_0 d theta_0 = d u - alpha_2 d theta_2 - alpha_3 d sin(phi).
-  const Scalar th0 = pl.theta_in(0) + (du - a.alpha2 * dth2 - a.alpha3 * (sphi - sphi_in)) / a.alpha0;
+  const Scalar th0 = detail::cm_theta0(pl, du, dth2, sphi);  // Eq. 26a
   const Scalar th0_s = (du_s - a.alpha2 * th2_s - a.alpha3 * cphi * phi_s) / a.alpha0;
   const Scalar th0_ss = (G[2] - a.alpha2 * th2_ss - a.alpha3 * (cphi * phi_ss - sphi * phi_s * phi_s)) / a.alpha0;
   p.theta << th0, p.w, pl.theta_in(2) + dth2;  // Eq. 26b: theta_1 = w

@@ -37,11 +37,21 @@ struct Polynomial {
 
   /// Value and the first K-1 derivatives at x.
   template <int K>
+  /// The same operations as derivative() then operator(), on the n coefficients in use only.
   void eval_derivatives(Scalar x, Scalar (&out)[K]) const {
-    Polynomial p = *this;
+    Scalar d[Cap];
+    int m = n;
+    for (int i = 0; i < m; ++i) d[i] = c[i];
     for (int k = 0; k < K; ++k) {
-      out[k] = p(x);
-      p = p.derivative();
+      Scalar y = d[m - 1];  // Horner
+      for (int i = m - 2; i >= 0; --i) y = y * x + d[i];
+      out[k] = y;
+      if (m == 1) {
+        d[0] = Scalar(0);
+      } else {
+        for (int i = 1; i < m; ++i) d[i - 1] = Scalar(i) * d[i];
+        --m;
+      }
     }
   }
 

@@ -340,6 +340,20 @@ bool verify_motion(const Plan<Scalar>& pl, double t, Vector3<double>& theta, Vec
   return true;
 }
 
+/// The plan's theta_0 at time t (what the check compares with), NaN where the plan cannot be evaluated.
+template <class PlanT>
+double verify_theta0(const PlanT& pl, double t) {
+  Vector3<double> th, thd;
+  return verify_motion(pl, t, th, thd) ? th(0) : std::numeric_limits<double>::quiet_NaN();
+}
+
+/// The same for a CM-mount Plan: theta_0 alone (path_theta0: the same number as evaluate(), fewer operations).
+template <class Scalar>
+double verify_theta0(const Plan<Scalar>& pl, double t) {
+  if (!pl.valid || !std::isfinite(t)) return std::numeric_limits<double>::quiet_NaN();
+  return double(path_theta0(pl, pl.timing().at(static_cast<Scalar>(t)).s));  // Eqs. 17a, 26a
+}
+
 }  // namespace detail
 
 /// A reusable attitude verifier: the CVODE memory, context and vectors of verify_attitude(), kept between
@@ -381,9 +395,8 @@ class Verifier {
     };
     double max_err = 0, last_err = 0, last = 0;
     auto observe = [&](int, double t, const V1& y) {
-      Vector3<double> th, thd;
-      const double e = detail::verify_motion(pl, t, th, thd) ? std::fabs(y(0) - th(0))
-                                                               : std::numeric_limits<double>::infinity();
+      double e = std::fabs(y(0) - detail::verify_theta0(pl, t));
+      if (std::isnan(e)) e = std::numeric_limits<double>::infinity();
       if (!(e <= max_err)) max_err = e;
       last_err = e;
       last = y(0);

@@ -330,6 +330,39 @@ TEST_CASE("plan_with_shape: more free coefficients keep the end conditions and z
   REQUIRE(std::abs(at(r.value, kT / 3).theta(2) - at(example_plan(), kT / 3).theta(2)) > 1e-4);
 }
 
+TEST_CASE("path_theta0 and eval_derivatives: the numbers of evaluate_path and of derivative(), bit for bit",
+          "[planner][path]") {
+  // The verifier compares with path_theta0 (theta_0 alone); evaluate_path takes its derivatives with
+  // eval_derivatives. Both must give exactly what the long way gives: evaluate_path's theta(0), and
+  // derivative() applied k times then Horner. theta_0 is also checked against the forward transform
+  // (Eq. 25: u of the path's angles is the path's u), which shares no code with either.
+  const Params p = Params::paper_example();
+  const double e[3] = {1.0, 20.0, -30.0};
+  const auto shaped = ffplan::plan_with_shape(p, kThetaIn, kThetaFin, kT, e, 3);
+  const auto mirrored = ffplan::plan(p, Vec3(-kThetaIn), Vec3(-kThetaFin), kT, -1.0);
+  REQUIRE(shaped.ok());
+  REQUIRE(mirrored.ok());
+  const ffplan::Plan<double> plans[3] = {example_plan(), shaped.value, mirrored.value};
+  const auto alpha = ffplan::cm_coefficients(p).value;
+  for (const auto& pl : plans) {
+    for (int i = -2; i <= 402; ++i) {
+      const double s = i / 400.0 + (i % 7) * 1e-4;  // a little outside [0, 1] at both ends: clamped alike
+      const auto pt = ffplan::evaluate_path(pl, s);
+      REQUIRE(ffplan::path_theta0(pl, s) == pt.theta(0));
+      REQUIRE(std::abs(ffplan::cm_forward(alpha, pt.theta)(0) - pt.u) < 1e-12);
+      for (const auto* poly : {&pl.g_s, &pl.h_s}) {
+        double d[4];
+        poly->eval_derivatives(s, d);
+        auto q = *poly;
+        for (int k = 0; k < 4; ++k) {
+          REQUIRE(d[k] == q(s));
+          q = q.derivative();
+        }
+      }
+    }
+  }
+}
+
 #ifdef FFPLAN_TEST_HAVE_VERIFY
 TEST_CASE("paper example: CVODE attitude error below 1e-8 rad", "[planner][paper][cvode]") {
   const auto pl = example_plan();
