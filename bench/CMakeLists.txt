@@ -2,6 +2,7 @@
 add_executable(bench_core bench_core.cpp)
 target_link_libraries(bench_core PRIVATE ffplan::verify)
 target_compile_options(bench_core PRIVATE -O3 -DNDEBUG)
+target_compile_definitions(bench_core PRIVATE FFPLAN_BENCH_SUNDIALS_DIR="${SUNDIALS_DIR}")  # printed in its header
 
 # Distribution of plan() run time over 1e4 random feasible goals (median, p99, max; BENCHMARKS.md).
 add_executable(bench_plan_distribution bench_plan_distribution.cpp)

@@ -58,7 +58,8 @@ int main() {
   const SystemParams<double> p = SystemParams<double>::paper_example();
   const Vector3<double> a(10 * d, 40 * d, 45 * d), g(-45 * d, 60 * d, 70 * d);
   const double T = 10;
-  std::printf("ffplan %s C++ benchmarks (median of 15 batches; ratio = baseline / ffplan)\n\n", FFPLAN_VERSION_STRING);
+  std::printf("ffplan %s C++ benchmarks (median of 15 batches; ratio = baseline / ffplan)\n", FFPLAN_VERSION_STRING);
+  std::printf("SUNDIALS %s from %s\n\n", SUNDIALS_VERSION, FFPLAN_BENCH_SUNDIALS_DIR);
 
   // 1. Plan construction with exact feasibility vs a straightforward dense solve of Eq. 30
   //    (4x4 Vandermonde system by LU) plus h' roots by the quadratic formula and end-point checks.

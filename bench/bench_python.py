@@ -131,7 +131,9 @@ def np_sample(m, I, l, r, th_in, th_fin, b4, t):
 
 
 def main():
-    print(f"ffplan {ffplan.__version__} Python benchmarks (median of 15 batches; ratio = baseline / ffplan)\n")
+    print(f"ffplan {ffplan.__version__} Python benchmarks (median of 15 batches; ratio = baseline / ffplan)")
+    libs = sorted({line.split()[-1] for line in open("/proc/self/maps") if "libsundials" in line})
+    print("CVODE:", ", ".join(libs) if libs else "linked into ffplan._core (static)", "\n")
     m, I, l, r = P.m, P.I, P.l, P.r
     t_plan = median_time(lambda: ffplan.plan(P, A, G, T, 1.0))
     t_np_plan = median_time(lambda: np_plan(m, I, l, r, A, G, 1.0))

@@ -2,9 +2,10 @@
 # make dist: an sdist and a self-contained manylinux wheel of ffplan in dist/.
 #   1. `python -m build` makes the sdist, then the wheel from that sdist (so the sdist is known to build),
 #      in an isolated environment with pyproject.toml's build requirements (Eigen: the system's, else
-#      cmeel-eigen; SUNDIALS: the system's).
-#   2. `auditwheel repair` copies the SUNDIALS libraries the extension needs into the wheel
-#      (ffplan.libs/) and gives it the manylinux tag it qualifies for; `auditwheel show` prints the result.
+#      cmeel-eigen; SUNDIALS: the optimised static CVODE of tools/sundials_build.sh when SUNDIALS_OPT_PKG names
+#      its CMake package, else the system's).
+#   2. `auditwheel repair` gives the wheel the manylinux tag it qualifies for and, where SUNDIALS was the
+#      system's shared libraries, copies them into the wheel (ffplan.libs/); `auditwheel show` prints the result.
 # Usage: packaging/dist.sh [WORK_DIR]   (WORK_DIR: tools venv and the unrepaired wheel; default build-dist)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,7 +18,14 @@ export PATH="$PWD/$TOOLS/bin:$PATH"  # auditwheel runs patchelf from PATH
 
 rm -rf "$WORK/raw" dist && mkdir -p "$WORK/raw" dist
 start=$(date +%s)
-CMAKE_BUILD_PARALLEL_LEVEL=${JOBS:-2} nice -n 10 "$TOOLS/bin/python" -m build --outdir "$WORK/raw" .
+opt=()
+if [ -n "${SUNDIALS_OPT_PKG:-}" ] && [ -d "$SUNDIALS_OPT_PKG" ]; then
+  opt=(-C "cmake.define.SUNDIALS_DIR=$SUNDIALS_OPT_PKG")
+  echo "SUNDIALS: the optimised static CVODE in $SUNDIALS_OPT_PKG"
+else
+  echo "SUNDIALS: the system's shared libraries (auditwheel bundles them)"
+fi
+CMAKE_BUILD_PARALLEL_LEVEL=${JOBS:-2} nice -n 10 "$TOOLS/bin/python" -m build "${opt[@]}" --outdir "$WORK/raw" .
 mid=$(date +%s)
 mv "$WORK"/raw/ffplan-*.tar.gz dist/
 raw=$(ls "$WORK"/raw/ffplan-*.whl)
