@@ -19,7 +19,7 @@ VERSION=6.4.1
 TARBALL=sundials_${VERSION}+dfsg1.orig.tar.xz
 SHA256=c61157f1d4be06c704bea40cb131eb63ba2dada161989071604d0a0959cdf04a
 URL=${SUNDIALS_SOURCE_URL:-http://deb.debian.org/debian/pool/main/s/sundials/$TARBALL}
-PREFIX=$DIR/prefix
+PREFIX=$(realpath -m "$DIR/prefix")
 JOBS=${JOBS:-2}
 
 if [ -f "$PREFIX/.ffplan-built" ]; then exit 0; fi
@@ -28,12 +28,15 @@ if [ ! -f "$DIR/$TARBALL" ]; then
   # Python's urllib, not curl or wget (a fresh Debian 12 has neither); http is fine: the SHA-256 is checked below.
   if ! python3 - "$URL" "$DIR/$TARBALL.part" <<'PY'
 import sys, urllib.request
-with urllib.request.urlopen(sys.argv[1], timeout=120) as r, open(sys.argv[2], "wb") as f:
-    f.write(r.read())
+try:
+    with urllib.request.urlopen(sys.argv[1], timeout=120) as r, open(sys.argv[2], "wb") as f:
+        f.write(r.read())
+except OSError as e:  # URLError, HTTPError, timeouts
+    sys.exit(f"note: {sys.argv[1]} could not be downloaded ({e})")
 PY
   then
     rm -f "$DIR/$TARBALL.part"
-    echo "note: $URL could not be downloaded; the Python module links the system's SUNDIALS (slower CVODE)"
+    echo "note: the Python module links the system's SUNDIALS (slower CVODE); to retry, delete $DIR/.stamp and run make again"
     exit 0
   fi
   mv "$DIR/$TARBALL.part" "$DIR/$TARBALL"
@@ -54,7 +57,7 @@ off=""
 for m in ARKODE CVODES IDA IDAS KINSOL; do off="$off -DBUILD_$m=OFF"; done
 # shellcheck disable=SC2086
 nice -n 10 cmake -S "$DIR/src/sundials-$VERSION" -B "$DIR/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_FLAGS_RELEASE="-O2 -DNDEBUG" \
-  -DCMAKE_INSTALL_PREFIX="$PWD/$PREFIX" -DCMAKE_INSTALL_LIBDIR=lib -DBUILD_SHARED_LIBS=OFF -DBUILD_STATIC_LIBS=ON \
+  -DCMAKE_INSTALL_PREFIX="$PREFIX" -DCMAKE_INSTALL_LIBDIR=lib -DBUILD_SHARED_LIBS=OFF -DBUILD_STATIC_LIBS=ON \
   -DCMAKE_POSITION_INDEPENDENT_CODE=ON -DBUILD_CVODE=ON $off -DEXAMPLES_ENABLE_C=OFF -DEXAMPLES_INSTALL=OFF \
   -DBUILD_FORTRAN_MODULE_INTERFACE=OFF >"$DIR/build.log" 2>&1 || failed
 nice -n 10 cmake --build "$DIR/build" -j "$JOBS" >>"$DIR/build.log" 2>&1 || failed
