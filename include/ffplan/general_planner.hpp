@@ -106,13 +106,87 @@ Status general_setup(GeneralPlan<Scalar>& pl, const SystemParams<Scalar>& params
   return Status::success();
 }
 
+// A proof that the near-fold re-check of knot interval k (general_continue) cannot fail and cannot lower a running
+// minimum fd_floor of the fold distance: true when there is a continuous solution branch theta(s) of
+// F(theta) = y(s) on [s_k, s_k + h] (h = 1 / (kGeneralKnots - 1); F = (u / su, X / sz, Y / sz), the scaled map whose
+// Jacobian J is scaled_cartesian_jacobian; y the plan's scaled target) from the knot theta_k to the knot theta_k+1,
+// on which det J keeps its sign and general_fold_distance stays above fd_floor. docs/general_mount.md, Sec. 8.1:
+//  - J is Lipschitz, |J(a) - J(b)|_2 <= Lg |a - b|_2 with Lg = max g_j / sz (column j of its X, Y rows is
+//    (g_j / sz)(-sin a_j, cos a_j); row u is constant).
+//  - Tangent predictor P(s) = theta_k + (s - s_k) t, J_k t = y'(s_k). Its residual |F(P(s)) - y(s)| <= eps =
+//    e0 + h |J_k t - y'(s_k)| + Lg h^2 |t|^2 / 2 + Y2 h^2 / 2 (e0: the Newton residual at theta_k; Y2 >= |y''| on the
+//    interval, from Taylor bounds of the polynomials u(s), v(s) at s_k).
+//  - T(theta) = theta - J_k^-1 (F(theta) - y(s)) is a contraction of the ball B(P(s), r) into itself when
+//    kappa = Lg (h |t| + r) / sigma <= 3/4 and eps / sigma <= (1 - kappa) r (sigma <= sigma_min(J_k)): a unique
+//    solution there, continuous in s; on the ball sigma_min(J) >= sigma (1 - kappa) > 0 (no fold, det sign kept) and
+//    sigma_max(J) <= sigma_max(J_k) + sigma kappa, which bounds the fold distance from below. theta_k+1 lies in the
+//    ball at s_k + h (checked), so it is that solution (F is injective on the ball).
+// Rounding: eps is doubled, the singular-value bounds carry relative margins of 1e-6, and the fold-distance bound
+// must exceed fd_floor by a relative 1e-6 plus 1e-9 (far above the errors of inverse_condition_or_bound), so where
+// this holds the re-check's answer (pass) and its effect on the minimum (none) are known.
+template <class Scalar>
+bool recheck_cannot_fail(const GeneralPlan<Scalar>& pl, int k, Scalar fd_floor) {
+  using std::cos;
+  using std::fabs;
+  using std::sin;
+  using std::sqrt;
+  const GeneralCoefficients<Scalar>& c = pl.c;
+  const Scalar su = fabs(c.e0) + fabs(c.e1) + fabs(c.e2), sz = c.rho_max;
+  Scalar gmax = c.g0 > c.g1 ? c.g0 : c.g1;
+  if (c.g2 > gmax) gmax = c.g2;
+  const Scalar Lg = gmax / sz, h = Scalar(1) / Scalar(kGeneralKnots - 1), sk = Scalar(k) * h;
+  const Scalar dw = pl.w_fin - pl.w_in, adw = fabs(dw);
+  // u and v on [s_k, s_k + h] as polynomials in y in [0, 1]: coefficient i is p^(i)(s_k) h^i / i!.
+  const auto q = pl.g_s.compose_affine(sk, h), r = pl.v_s.compose_affine(sk, h);
+  Scalar g2 = 0, v_dev = 0, v1 = 0, v2 = 0;  // bounds on |u''| h^2, |v - v(s_k)|, |v'| h, |v''| h^2
+  for (int i = 2; i < q.n; ++i) g2 += Scalar(i * (i - 1)) * fabs(q.c[i]);
+  for (int i = 1; i < r.n; ++i) {
+    v_dev += fabs(r.c[i]);
+    v1 += Scalar(i) * fabs(r.c[i]);
+    v2 += Scalar(i * (i - 1)) * fabs(r.c[i]);
+  }
+  const Scalar v0 = r.c[0], vlo = v0 - v_dev;
+  if (!(vlo > Scalar(0))) return false;
+  const Scalar rho0 = sqrt(v0), rlo = sqrt(vlo), rhi = sqrt(v0 + v_dev);
+  // |rho'| <= p1, |rho''| <= p2 (rho = sqrt(v)); |Z''| = |rho'' - rho dw^2 + 2 i rho' dw| (Z = rho e^{iw}, w'' = 0).
+  const Scalar p1 = v1 / h / (Scalar(2) * rlo);
+  const Scalar p2 = v2 / (h * h) / (Scalar(2) * rlo) + p1 * p1 / rlo;
+  const Scalar zpp = sqrt((p2 + rhi * dw * dw) * (p2 + rhi * dw * dw) + Scalar(4) * p1 * p1 * adw * adw);
+  const Scalar y2 = sqrt((g2 / (h * h) / su) * (g2 / (h * h) / su) + (zpp / sz) * (zpp / sz));
+  // y'(s_k).
+  const Scalar w = pl.w_in + dw * sk, cw = cos(w), sw = sin(w), rp = r.c[1] / h / (Scalar(2) * rho0);
+  const Vector3<Scalar> yp(q.c[1] / h / su, (rp * cw - rho0 * dw * sw) / sz, (rp * sw + rho0 * dw * cw) / sz);
+  const Matrix3<Scalar> J = scaled_cartesian_jacobian(c, pl.knots[k]);
+  const Matrix3<Scalar> C = cofactor_columns(J);
+  const Scalar det = J.col(0).dot(C.col(0));
+  // sigma_min >= |det| / |C|_F (C's singular values are s1 s2, s1 s3, s2 s3), sigma_max from J^T J.
+  const Scalar sig = fabs(det) / sqrt(C.squaredNorm()) * Scalar(1 - 1e-6);
+  const Scalar sig1 = sqrt(sym3_max_eigenvalue(Matrix3<Scalar>(J.transpose() * J))) * Scalar(1 + 1e-6);
+  if (!(sig > Scalar(0)) || !(sig1 > Scalar(0))) return false;
+  const Vector3<Scalar> t = J.partialPivLu().solve(yp);
+  const Scalar tn = t.norm(), tres = (J * t - yp).norm();
+  const Scalar e0 = Scalar(2) * Scalar(100) * default_inverse_tolerance<Scalar>();  // |r|_inf <= 100 tol, |r|_2 <= 2x
+  const Scalar eps = Scalar(2) * (e0 + h * tres + Lg * h * h * tn * tn / Scalar(2) + y2 * h * h / Scalar(2));
+  const Scalar A = Lg * h * tn / sig;
+  if (!(A < Scalar(0.5))) return false;
+  const Scalar rad = Scalar(4) * eps / (sig * (Scalar(1) - A));  // then eps / sig <= (1 - kappa) rad below
+  const Scalar kappa = A + Lg * rad / sig;
+  if (!(kappa <= Scalar(1) - (Scalar(1) - A) / Scalar(4)) || !(kappa <= Scalar(0.75))) return false;
+  if (!((pl.knots[k + 1] - pl.knots[k] - h * t).norm() <= rad / Scalar(2))) return false;
+  const Scalar fd_lo = sig * (Scalar(1) - kappa) / (sig1 + sig * kappa);
+  return fd_lo > fd_floor * Scalar(1 + 1e-6) + Scalar(1e-9);
+}
+
 // Stage 2: the joint path by Newton continuation on the fixed knot grid, from theta_in. nearest_first (the reachable
 // set's probes): the knot intervals near a fold are re-checked in order of their knots' fold distance, smallest
 // first, so that a plan grazing the fold fails after one re-check rather than after all those before it. The outcome
 // and, for a passing plan, every field are the same in either order (min_fold_distance is the minimum of the exact
 // values below it, whatever the order); a failing plan's min_fold_distance is then the part seen before the failure.
+// skip_proven (with nearest_first; the reachable set's probes): an interval is not re-checked where
+// recheck_cannot_fail proves that its re-check would pass without lowering the minimum so far (the same outcome and
+// min_fold_distance; checked bit-identical on 441 reachable sets).
 template <class Scalar>
-Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false) {
+Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false, bool skip_proven = false) {
   const Scalar dw = pl.w_fin - pl.w_in;
   Vector3<Scalar> uvw[kGeneralKnots];
   for (int i = 0; i < kGeneralKnots; ++i) {
@@ -184,6 +258,7 @@ Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false) {
   }
   for (int i = 0; i < n_order; ++i) {
     FFPLAN_WORK_HOOK();
+    if (skip_proven && recheck_cannot_fail(pl, order[i], pl.min_fold_distance)) continue;
     if (!recheck(order[i])) return grazes();
   }
   pl.end_mismatch = (pl.knots[kGeneralKnots - 1] - pl.theta_fin).cwiseAbs().maxCoeff();

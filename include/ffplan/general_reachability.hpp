@@ -136,11 +136,12 @@ Result<AffineH<Scalar>> general_affine_h(const SystemParams<Scalar>& params, con
 template <class Scalar>
 ErrorCode general_try(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
                       const Vector3<Scalar>& theta_fin, Scalar b4, Scalar* fold_distance = nullptr) {
-  // plan_general_with_shape's stages, with the near-fold re-check nearest the fold first (the same outcome and, for a
-  // passing plan, the same min_fold_distance; a failure near a fold is found sooner).
+  // plan_general_with_shape's stages, with the near-fold re-check nearest the fold first, skipping the intervals
+  // where it provably passes without lowering the fold distance (the same outcome and, for a passing plan, the same
+  // min_fold_distance; a failure near a fold is found sooner).
   GeneralPlan<Scalar> pl;
   Status st = general_setup(pl, params, theta_in, theta_fin, Scalar(1), &b4, 1, 0);
-  if (st) st = general_continue(pl, true);
+  if (st) st = general_continue(pl, true, true);
   if (st) st = check_endpoints(pl);
   if (fold_distance) *fold_distance = pl.has_transform ? pl.min_fold_distance : Scalar(1);
   return st.code;
