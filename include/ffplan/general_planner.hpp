@@ -182,18 +182,19 @@ bool recheck_cannot_fail(const GeneralPlan<Scalar>& pl, int k, Scalar fd_floor) 
 // first, so that a plan grazing the fold fails after one re-check rather than after all those before it. The outcome
 // and, for a passing plan, every field are the same in either order (min_fold_distance is the minimum of the exact
 // values below it, whatever the order); a failing plan's min_fold_distance is then the part seen before the failure.
-// skip_proven (with nearest_first; the reachable set's probes): an interval is not re-checked where
-// recheck_cannot_fail proves that its re-check would pass without lowering the minimum so far (the same outcome and
-// min_fold_distance; checked bit-identical on 441 reachable sets).
+// probe (with nearest_first; the reachable set's probes): an interval is not re-checked where recheck_cannot_fail
+// proves that its re-check would pass without lowering the minimum so far (the same outcome and min_fold_distance;
+// checked bit-identical on 441 reachable sets), and the Newton steps use lu3_solve (own_lu of general_inverse_trig).
 template <class Scalar>
-Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false, bool skip_proven = false) {
+Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false, bool probe = false) {
   const Scalar dw = pl.w_fin - pl.w_in;
   Vector3<Scalar> uvw[kGeneralKnots];
   for (int i = 0; i < kGeneralKnots; ++i) {
     const Scalar s = Scalar(i) / Scalar(kGeneralKnots - 1);
     uvw[i] = Vector3<Scalar>(pl.g_s(s), pl.v_s(s), pl.w_in + dw * s);
   }
-  const auto tr = general_track_path(pl.c, uvw, kGeneralKnots, pl.theta_in, pl.knots);
+  const auto tr = track_path(pl.c, uvw, kGeneralKnots, pl.theta_in, pl.knots, GeneralInverseOptions<Scalar>{}, 16,
+                             Scalar(0.5), probe);
   pl.min_fold_distance = tr.value.min_fold_distance;
   pl.max_knot_jump = tr.value.max_jump;
   if (!tr) {
@@ -223,7 +224,7 @@ Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false, boo
     for (int j = 1; j < kFoldRefine; ++j) {  // (no work hook: plan_general's count as before; the inverse has one)
       const Scalar s = (Scalar(k) + Scalar(j) / Scalar(kFoldRefine)) / Scalar(kGeneralKnots - 1);
       const auto sol = general_inverse_trig(pl.c, pl.g_s(s), pl.v_s(s), pl.w_in + dw * s, th, &tr,
-                                            GeneralInverseOptions<Scalar>{}, &tr);
+                                            GeneralInverseOptions<Scalar>{}, &tr, probe);
       if (!sol.ok()) return false;
       const Matrix3<Scalar> Jc = cartesian_jacobian_of(pl.c, tr);  // tr: of sol.value
       if ((Jc.determinant() > Scalar(0) ? 1 : -1) != pl.det_sign) return false;
@@ -258,7 +259,7 @@ Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false, boo
   }
   for (int i = 0; i < n_order; ++i) {
     FFPLAN_WORK_HOOK();
-    if (skip_proven && recheck_cannot_fail(pl, order[i], pl.min_fold_distance)) continue;
+    if (probe && recheck_cannot_fail(pl, order[i], pl.min_fold_distance)) continue;
     if (!recheck(order[i])) return grazes();
   }
   pl.end_mismatch = (pl.knots[kGeneralKnots - 1] - pl.theta_fin).cwiseAbs().maxCoeff();

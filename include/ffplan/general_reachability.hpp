@@ -132,16 +132,18 @@ Result<AffineH<Scalar>> general_affine_h(const SystemParams<Scalar>& params, con
 }
 
 // The error plan_general gives for this b4 (T = 1: the path does not depend on T); *fold_distance (if given): the
-// plan's min_fold_distance (as plan_general's where the plan passes; only that one is used).
+// plan's min_fold_distance (as plan_general's where the plan passes; only that one is used). probe: general_continue's
+// probe mode (the reachable set; b4_interval_general keeps plan_general's arithmetic under every compiler flag).
 template <class Scalar>
 ErrorCode general_try(const SystemParams<Scalar>& params, const Vector3<Scalar>& theta_in,
-                      const Vector3<Scalar>& theta_fin, Scalar b4, Scalar* fold_distance = nullptr) {
+                      const Vector3<Scalar>& theta_fin, Scalar b4, Scalar* fold_distance = nullptr,
+                      bool probe = true) {
   // plan_general_with_shape's stages, with the near-fold re-check nearest the fold first, skipping the intervals
   // where it provably passes without lowering the fold distance (the same outcome and, for a passing plan, the same
   // min_fold_distance; a failure near a fold is found sooner).
   GeneralPlan<Scalar> pl;
   Status st = general_setup(pl, params, theta_in, theta_fin, Scalar(1), &b4, 1, 0);
-  if (st) st = general_continue(pl, true, true);
+  if (st) st = general_continue(pl, true, probe);
   if (st) st = check_endpoints(pl);
   if (fold_distance) *fold_distance = pl.has_transform ? pl.min_fold_distance : Scalar(1);
   return st.code;
@@ -185,7 +187,8 @@ Result<GeneralB4Interval<Scalar>> b4_interval_general(const SystemParams<Scalar>
   // Longest run of passing samples.
   int best_lo = -1, best_hi = -2, run_lo = -1;
   for (int i = 0; i < n_samples; ++i) {
-    const bool ok = detail::general_try(params, theta_in, theta_fin, b_at(i)) == ErrorCode::Ok;
+    const bool ok = detail::general_try(params, theta_in, theta_fin, b_at(i), static_cast<Scalar*>(nullptr), false) ==
+                    ErrorCode::Ok;
     if (ok) {
       ++R.samples_ok;
       if (run_lo < 0) run_lo = i;
@@ -207,7 +210,7 @@ Result<GeneralB4Interval<Scalar>> b4_interval_general(const SystemParams<Scalar>
       FFPLAN_WORK_HOOK();
       const Scalar m = in + (outb - in) / Scalar(2);
       if (m == in || m == outb) break;
-      const ErrorCode e = detail::general_try(params, theta_in, theta_fin, m);
+      const ErrorCode e = detail::general_try(params, theta_in, theta_fin, m, static_cast<Scalar*>(nullptr), false);
       if (e == ErrorCode::Ok) in = m; else { outb = m; why = e; }
     }
     GeneralLimitAt<Scalar> lim;

@@ -388,6 +388,84 @@ struct GeneralInverseOptions {
 };
 
 namespace detail {
+// J.partialPivLu().solve(b) for a 3x3 J, with Eigen 3.4's operations in its order (unblocked_lu: the first largest
+// |pivot| of the column, the column below divided by it, the rank-1 update; then the transpositions, the unit-lower
+// and the upper triangular solves, each row's sum left to right), so bit-identical, without its dynamic-size blocks.
+template <class Scalar>
+Vector3<Scalar> lu3_solve(Matrix3<Scalar> a, Vector3<Scalar> b) {
+  using std::fabs;
+  for (int k = 0; k < 2; ++k) {
+    int p = k;
+    Scalar best = fabs(a(k, k));
+    for (int i = k + 1; i < 3; ++i)
+      if (fabs(a(i, k)) > best) {
+        best = fabs(a(i, k));
+        p = i;
+      }
+    if (best != Scalar(0)) {
+      if (p != k) {
+        a.row(k).swap(a.row(p));
+        const Scalar t = b(k);
+        b(k) = b(p);
+        b(p) = t;
+      }
+      for (int i = k + 1; i < 3; ++i) a(i, k) /= a(k, k);
+    }
+    for (int j = k + 1; j < 3; ++j)
+      for (int i = k + 1; i < 3; ++i) a(i, j) -= a(i, k) * a(k, j);
+  }
+  b(1) -= a(1, 0) * b(0);
+  b(2) -= a(2, 0) * b(0) + a(2, 1) * b(1);
+  b(2) /= a(2, 2);
+  b(1) -= a(1, 2) * b(2);
+  b(1) /= a(1, 1);
+  b(0) -= a(0, 1) * b(1) + a(0, 2) * b(2);
+  b(0) /= a(0, 0);
+  return b;
+}
+
+// A lower bound on |r(lambda)|, the residual (inverse_residual) of the Newton trial theta + lambda step, from the
+// data at theta (its sines and cosines t, the scaled Jacobian J, the residual r): exactly (Taylor in lambda)
+//   r(lambda) = r + lambda a + lambda^2 q + R3,  a = J step,  q = F''[step, step] / 2 (the u row is linear:
+//   q = (0, -sum_k g_k cos th_k step_k^2, -sum_k g_k sin th_k step_k^2) / (2 sz)),
+// |R3| <= lambda^3 m, m = (sqrt(2) / 6) sum_k g_k |step_k|^3 / sz (third derivatives of X, Y), less e for the rounding
+// of r, a, q and of the trial's own residual (8 eps times the magnitudes summed in them). fails(lambda, f): the
+// Armijo test |r(lambda)|^2 <= (1 - 1e-4 lambda) f, as general_inverse_trig evaluates it, provably fails.
+template <class Scalar>
+struct TrialBound {
+  Vector3<Scalar> r = Vector3<Scalar>::Zero(), a = Vector3<Scalar>::Zero(), q = Vector3<Scalar>::Zero();
+  Scalar m = 0, e = 0;
+  TrialBound() = default;
+  TrialBound(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& th, const Trig3<Scalar>& t,
+             const Vector3<Scalar>& step, const Matrix3<Scalar>& J, const Vector3<Scalar>& r_, Scalar u,
+             const Vector2<Scalar>& zt, Scalar su, Scalar sz)
+      : r(r_), a(J * step) {
+    using std::fabs;
+    Scalar tu = fabs(u), tz = fabs(zt(0)) + fabs(zt(1)), et = 0, ea = 0;
+    for (int k = 0; k < 3; ++k) {
+      const Scalar gk = c.g(k) / sz, ek = fabs(c.e(k)) / su, sk = step(k), sk2 = sk * sk;
+      q(1) -= gk * t.c(k) * sk2 / Scalar(2);
+      q(2) -= gk * t.s(k) * sk2 / Scalar(2);
+      m += gk * fabs(sk) * sk2;
+      tu += fabs(c.e(k) * th(k));
+      tz += c.g(k);
+      et += (ek + Scalar(2) * gk) * (fabs(th(k)) + fabs(sk));
+      ea += (ek + Scalar(2) * gk) * (fabs(sk) + sk2);
+    }
+    m *= Scalar(0.2357022603955159);  // sqrt(2) / 6: two rows
+    e = Scalar(8) * std::numeric_limits<Scalar>::epsilon() * (Scalar(2) * (tu / su + tz / sz + Scalar(1)) + et + ea);
+  }
+  /// The lower bound on |r(lambda)| (may be negative), lambda in (0, 1].
+  Scalar lower(Scalar lambda) const {
+    return (r + lambda * a + lambda * lambda * q).norm() - lambda * lambda * lambda * m - e;
+  }
+  bool fails(Scalar lambda, Scalar f) const {
+    const Scalar lb = lower(lambda);
+    const Scalar thr = (Scalar(1) - Scalar(1e-4) * lambda) * f;  // as in general_inverse_trig
+    return lb > Scalar(0) && lb * lb * (Scalar(1) - Scalar(16) * std::numeric_limits<Scalar>::epsilon()) > thr;
+  }
+};
+
 template <class Scalar>
 Vector3<Scalar> inverse_residual(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>& theta,
                                  const Trig3<Scalar>& t, Scalar u, const Vector2<Scalar>& z_target, Scalar su,
@@ -411,11 +489,13 @@ Result<Vector3<Scalar>> general_inverse(const GeneralCoefficients<Scalar>& c, Sc
 namespace detail {
 // general_inverse with the sines and cosines of theta_guess given (guess_trig, or nullptr: computed) and those of the
 // solution returned in *trig_out (on success), for a continuation that needs them next (the same operations, so
-// bit-identical results).
+// bit-identical results). own_lu (the reachable set's probes): the Newton step by lu3_solve instead of Eigen's
+// PartialPivLU (bit-identical unless the compiler contracts a * b + c into an FMA, which may differ between the two).
 template <class Scalar>
 Result<Vector3<Scalar>> general_inverse_trig(const GeneralCoefficients<Scalar>& c, Scalar u, Scalar v, Scalar w,
                                              const Vector3<Scalar>& theta_guess, const Trig3<Scalar>* guess_trig,
-                                             const GeneralInverseOptions<Scalar>& opt, Trig3<Scalar>* trig_out) {
+                                             const GeneralInverseOptions<Scalar>& opt, Trig3<Scalar>* trig_out,
+                                             bool own_lu = false) {
   using std::cos;
   using std::fabs;
   using std::isfinite;
@@ -460,15 +540,22 @@ Result<Vector3<Scalar>> general_inverse_trig(const GeneralCoefficients<Scalar>& 
           general_singular_tolerance<Scalar>()))
       return make_error<V3>(ErrorCode::SingularJacobian,
                             "Newton inverse met a singular Jacobian (a fold of the transform): no local solution branch");
-    V3 step = J.partialPivLu().solve(-r);
+    V3 step = own_lu ? detail::lu3_solve(J, V3(-r)) : V3(J.partialPivLu().solve(-r));
     const Scalar sn = step.cwiseAbs().maxCoeff();
     if (!isfinite(sn)) return make_error<V3>(ErrorCode::SingularJacobian, "Newton step is not finite");
     if (sn > opt.max_step) step *= opt.max_step / sn;
-    // Backtracking: accept the first step length that decreases |r|^2 (Armijo with a small constant).
+    // Backtracking: accept the first step length that decreases |r|^2 (Armijo with a small constant). After the full
+    // step fails, a trial that TrialBound proves to fail is not evaluated (the same step is accepted).
     Scalar lambda = Scalar(1);
     bool accepted = false;
+    detail::TrialBound<Scalar> bound;
     for (int ls = 0; ls < 40; ++ls) {
       FFPLAN_WORK_HOOK();
+      if (ls == 1) bound = detail::TrialBound<Scalar>(c, th, tr, step, J, r, u, zt, su, sz);
+      if (ls >= 1 && bound.fails(lambda, f)) {
+        lambda /= Scalar(2);
+        continue;
+      }
       const V3 trial = th + lambda * step;
       const detail::Trig3<Scalar> tt = detail::trig3(trial);
       const V3 rt = detail::inverse_residual(c, trial, tt, u, zt, su, sz);
@@ -510,19 +597,13 @@ struct TrackInfo {
   Scalar min_fold_distance = 1;  ///< smallest general_fold_distance met along the path
 };
 
-/// Inverse along a path by continuation (derived, docs/general_mount.md Sec. 4): sample k is solved by
-/// general_inverse warm-started from sample k-1 (sample 0 from theta_start); a sample whose Newton fails is retried
-/// through up to `max_substeps` evenly spaced intermediate targets. The path is rejected with SingularJacobian if
-/// det d(u, X, Y)/dtheta changes sign between samples (the continuation jumped across a fold to the other sheet).
-/// A sample more than max_jump (rad, infinity norm) away from its predecessor is rejected with NoConvergence.
-/// theta_out must hold n entries. On failure info.solved is the index of the failing sample. OptionInvalid for
-/// max_substeps outside [1, kMaxTrackSubsteps], ToleranceInvalid for a max_jump that is not finite and > 0 (and for
-/// invalid opt, from general_inverse).
+namespace detail {
+// general_track_path; own_lu as for general_inverse_trig.
 template <class Scalar>
-Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>* uvw, int n,
-                                             const Vector3<Scalar>& theta_start, Vector3<Scalar>* theta_out,
-                                             const GeneralInverseOptions<Scalar>& opt = GeneralInverseOptions<Scalar>{},
-                                             int max_substeps = 16, Scalar max_jump = Scalar(0.5)) {
+Result<TrackInfo<Scalar>> track_path(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>* uvw, int n,
+                                     const Vector3<Scalar>& theta_start, Vector3<Scalar>* theta_out,
+                                     const GeneralInverseOptions<Scalar>& opt, int max_substeps, Scalar max_jump,
+                                     bool own_lu) {
   using std::fabs;
   using Out = Result<TrackInfo<Scalar>>;
   TrackInfo<Scalar> info;
@@ -545,7 +626,7 @@ Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& 
       for (int s = 1; s <= nsub && ok; ++s) {
         const Vector3<Scalar> tgt =
             (k == 0) ? uvw[0] : Vector3<Scalar>(prev_target + (uvw[k] - prev_target) * (Scalar(s) / Scalar(nsub)));
-        sol = detail::general_inverse_trig(c, tgt(0), tgt(1), tgt(2), th, &th_trig, opt, &th_trig);
+        sol = detail::general_inverse_trig(c, tgt(0), tgt(1), tgt(2), th, &th_trig, opt, &th_trig, own_lu);
         ok = sol.ok();
         if (ok) th = sol.value;
         if (!ok && (sol.code() == ErrorCode::InverseOutOfDomain || sol.code() == ErrorCode::AngleNotFinite)) {
@@ -591,6 +672,23 @@ Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& 
     info.solved = k + 1;
   }
   return make_result(info);
+}
+}  // namespace detail
+
+/// Inverse along a path by continuation (derived, docs/general_mount.md Sec. 4): sample k is solved by
+/// general_inverse warm-started from sample k-1 (sample 0 from theta_start); a sample whose Newton fails is retried
+/// through up to `max_substeps` evenly spaced intermediate targets. The path is rejected with SingularJacobian if
+/// det d(u, X, Y)/dtheta changes sign between samples (the continuation jumped across a fold to the other sheet).
+/// A sample more than max_jump (rad, infinity norm) away from its predecessor is rejected with NoConvergence.
+/// theta_out must hold n entries. On failure info.solved is the index of the failing sample. OptionInvalid for
+/// max_substeps outside [1, kMaxTrackSubsteps], ToleranceInvalid for a max_jump that is not finite and > 0 (and for
+/// invalid opt, from general_inverse).
+template <class Scalar>
+Result<TrackInfo<Scalar>> general_track_path(const GeneralCoefficients<Scalar>& c, const Vector3<Scalar>* uvw, int n,
+                                             const Vector3<Scalar>& theta_start, Vector3<Scalar>* theta_out,
+                                             const GeneralInverseOptions<Scalar>& opt = GeneralInverseOptions<Scalar>{},
+                                             int max_substeps = 16, Scalar max_jump = Scalar(0.5)) {
+  return detail::track_path(c, uvw, n, theta_start, theta_out, opt, max_substeps, max_jump, false);
 }
 
 }  // namespace ffplan

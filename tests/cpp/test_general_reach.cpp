@@ -8,7 +8,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <random>
+
+#include <Eigen/LU>
 
 #include <ffplan/general_planner.hpp>
 
@@ -137,4 +140,146 @@ TEST_CASE("recheck_cannot_fail: certified knot intervals pass a 512-point contin
                   << " (interval, floor) pairs certified");
   REQUIRE(grazing >= 1);                     // the proof met intervals where it must not hold
   REQUIRE(certified >= candidates);           // and holds for a good share of the others (4 floors each)
+}
+
+// The Newton inverse's two speed-ups, each meant to leave every result bit-identical: detail::lu3_solve (the reachable
+// set's probes) against Eigen's PartialPivLU, and the skipped line-search trials (detail::TrialBound) against the
+// previous Newton loop, written out here: every trial evaluated, Eigen's LU.
+namespace {
+
+bool same_bits(const Vec3& a, const Vec3& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0; }
+
+// The previous general_inverse loop (default options), from a finite guess, v inside the annulus.
+ffplan::Result<Vec3> ref_inverse(const ffplan::GeneralCoefficients<double>& c, double u, double v, double w, Vec3 th) {
+  namespace d = ffplan::detail;
+  const double rho = std::sqrt(v), su = std::fabs(c.e0) + std::fabs(c.e1) + std::fabs(c.e2), sz = c.rho_max;
+  const ffplan::Vector2<double> zt(rho * std::cos(w), rho * std::sin(w));
+  const ffplan::GeneralInverseOptions<double> opt;
+  d::Trig3<double> tr = d::trig3(th);
+  Vec3 r = d::inverse_residual(c, th, tr, u, zt, su, sz);
+  double f = r.squaredNorm();
+  using R = ffplan::Result<Vec3>;
+  for (int it = 0; it < opt.max_iterations; ++it) {
+    if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return R{th, ffplan::Status::success()};
+    Mat3 J = d::cartesian_jacobian_of(c, tr);
+    J.row(0) /= su;
+    J.row(1) /= sz;
+    J.row(2) /= sz;
+    if (!(d::inverse_condition_or_bound(J, ffplan::general_singular_tolerance<double>()) >
+          ffplan::general_singular_tolerance<double>()))
+      return R{{}, ffplan::Status::error(ffplan::ErrorCode::SingularJacobian, "singular")};
+    Vec3 step = J.partialPivLu().solve(-r);
+    const double sn = step.cwiseAbs().maxCoeff();
+    if (!std::isfinite(sn)) return R{{}, ffplan::Status::error(ffplan::ErrorCode::SingularJacobian, "step")};
+    if (sn > opt.max_step) step *= opt.max_step / sn;
+    double lambda = 1;
+    bool accepted = false;
+    for (int ls = 0; ls < 40; ++ls) {
+      const Vec3 trial = th + lambda * step;
+      const d::Trig3<double> tt = d::trig3(trial);
+      const Vec3 rt = d::inverse_residual(c, trial, tt, u, zt, su, sz);
+      const double ft = rt.squaredNorm();
+      if (ft <= (1 - 1e-4 * lambda) * f || ft == 0) {
+        th = trial;
+        tr = tt;
+        r = rt;
+        f = ft;
+        accepted = true;
+        break;
+      }
+      lambda /= 2;
+    }
+    if (!accepted) {
+      if (r.cwiseAbs().maxCoeff() <= 100 * opt.tolerance) return R{th, ffplan::Status::success()};
+      return R{{}, ffplan::Status::error(ffplan::ErrorCode::NoConvergence, "stalled")};
+    }
+  }
+  if (r.cwiseAbs().maxCoeff() <= opt.tolerance) return R{th, ffplan::Status::success()};
+  return R{{}, ffplan::Status::error(ffplan::ErrorCode::NoConvergence, "iterations")};
+}
+
+}  // namespace
+
+TEST_CASE("lu3_solve: bit-identical to Eigen's PartialPivLU", "[general][transform]") {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> N(0, 1);
+  int checked = 0;
+  for (int k = 0; k < 20000; ++k) {
+    Mat3 A;
+    for (int i = 0; i < 9; ++i) A(i) = N(rng);
+    if (k % 5 == 1) A.col(0) << 1, -1, 1;                   // ties for the first pivot
+    if (k % 5 == 2) A.row(2) = A.row(0) * 0.5 + A.row(1);  // near-singular
+    if (k % 5 == 3) A *= 1e-150;                           // tiny scale
+    const Vec3 b(N(rng), N(rng), N(rng));
+    const Vec3 x = ffplan::detail::lu3_solve(A, b);
+    const Vec3 y = A.partialPivLu().solve(b);
+    INFO("A =\n" << A << "\nb = " << b.transpose());
+    REQUIRE(same_bits(x, y));
+    ++checked;
+  }
+  REQUIRE(checked == 20000);
+}
+
+TEST_CASE("TrialBound: a true lower bound on the trial residual, and the Newton inverse bit-identical to the "
+          "previous loop", "[general][transform]") {
+  namespace d = ffplan::detail;
+  Params p = Params::paper_example();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-kPi, kPi), S(0, 1);
+  int proven = 0, failing_trials = 0, results = 0, failures = 0;
+  for (int k = 0; k < 4000; ++k) {
+    p.r(0) = 0.8 * S(rng);
+    const auto c = ffplan::general_coefficients(p).value;
+    const Vec3 th(U(rng), U(rng), U(rng));
+    // A target inside the annulus: often beyond a fold from th (the Newton then crawls along it and fails).
+    const double v = c.v_min() + (c.v_max() - c.v_min()) * (0.02 + 0.96 * S(rng)), w = U(rng);
+    const double u = ffplan::general_forward(c, th)(0) + 0.5 * U(rng);
+    // The bound at th, for the first Newton step, against the evaluated trials.
+    const double su = std::fabs(c.e0) + std::fabs(c.e1) + std::fabs(c.e2), sz = c.rho_max;
+    const ffplan::Vector2<double> zt(std::sqrt(v) * std::cos(w), std::sqrt(v) * std::sin(w));
+    const d::Trig3<double> tr = d::trig3(th);
+    const Vec3 r = d::inverse_residual(c, th, tr, u, zt, su, sz);
+    Mat3 J = d::scaled_cartesian_jacobian(c, th);
+    Vec3 step = J.partialPivLu().solve(-r);
+    const double sn = step.cwiseAbs().maxCoeff();
+    if (std::isfinite(sn)) {
+      if (sn > 0.5) step *= 0.5 / sn;
+      const d::TrialBound<double> B(c, th, tr, step, J, r, u, zt, su, sz);
+      double lambda = 1;
+      for (int ls = 0; ls < 40; ++ls, lambda /= 2) {
+        const Vec3 trial = th + lambda * step;
+        const Vec3 rt = d::inverse_residual(c, trial, d::trig3(trial), u, zt, su, sz);
+        INFO("case " << k << ", lambda " << lambda);
+        REQUIRE(B.lower(lambda) <= rt.norm());
+        const bool fails = !(rt.squaredNorm() <= (1 - 1e-4 * lambda) * r.squaredNorm());
+        if (fails) ++failing_trials;
+        if (B.fails(lambda, r.squaredNorm())) {
+          ++proven;
+          REQUIRE(fails);
+        }
+      }
+    }
+    // The whole inverse from th, against the previous loop.
+    const auto got = ffplan::general_inverse(c, u, v, w, th);
+    const auto ref = ref_inverse(c, u, v, w, th);
+    REQUIRE(got.ok() == ref.ok());
+    if (got.ok()) {
+      REQUIRE(same_bits(got.value, ref.value));
+    } else {
+      REQUIRE(got.code() == ref.code());
+      ++failures;
+    }
+#ifndef __FMA__  // lu3_solve and Eigen's LU may contract a * b + c differently into FMAs
+    const auto own = d::general_inverse_trig(c, u, v, w, th, static_cast<const d::Trig3<double>*>(nullptr),
+                                             ffplan::GeneralInverseOptions<double>{},
+                                             static_cast<d::Trig3<double>*>(nullptr), true);
+    REQUIRE(own.ok() == ref.ok());
+    if (own.ok()) REQUIRE(same_bits(own.value, ref.value));
+#endif
+    ++results;
+  }
+  WARN(results << " inverses (" << failures << " failing) bit-identical to the previous loop; " << proven << " of "
+               << failing_trials << " failing first-step trials proven by the bound");
+  REQUIRE(failures >= 100);                  // the crawling failures, where trials are skipped, are covered
+  REQUIRE(proven >= failing_trials / 4);     // the bound is not vacuous
 }
