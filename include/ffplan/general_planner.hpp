@@ -112,17 +112,18 @@ Status general_setup(GeneralPlan<Scalar>& pl, const SystemParams<Scalar>& params
 // Jacobian J is scaled_cartesian_jacobian; y the plan's scaled target) from the knot theta_k to the knot theta_k+1,
 // on which det J keeps its sign and general_fold_distance stays above fd_floor. docs/general_mount.md, Sec. 8.1:
 //  - J is Lipschitz, |J(a) - J(b)|_2 <= Lg |a - b|_2 with Lg = max g_j / sz (column j of its X, Y rows is
-//    (g_j / sz)(-sin a_j, cos a_j); row u is constant).
-//  - Tangent predictor P(s) = theta_k + (s - s_k) t, J_k t = y'(s_k). Its residual |F(P(s)) - y(s)| <= eps =
-//    e0 + h |J_k t - y'(s_k)| + Lg h^2 |t|^2 / 2 + Y2 h^2 / 2 (e0: the Newton residual at theta_k; Y2 >= |y''| on the
-//    interval, from Taylor bounds of the polynomials u(s), v(s) at s_k).
-//  - T(theta) = theta - J_k^-1 (F(theta) - y(s)) is a contraction of the ball B(P(s), r) into itself when
-//    kappa = Lg (h |t| + r) / sigma <= 3/4 and eps / sigma <= (1 - kappa) r (sigma <= sigma_min(J_k)): a unique
-//    solution there, continuous in s; on the ball sigma_min(J) >= sigma (1 - kappa) > 0 (no fold, det sign kept) and
-//    sigma_max(J) <= sigma_max(J_k) + sigma kappa, which bounds the fold distance from below. theta_k+1 lies in the
-//    ball at s_k + h (checked), so it is that solution (F is injective on the ball).
-// Rounding: eps is doubled, the singular-value bounds carry relative margins of 1e-6, and the fold-distance bound
-// must exceed fd_floor by a relative 1e-6 plus 1e-9 (far above the errors of inverse_condition_or_bound), so where
+//    (g_j / sz)(-sin a_j, cos a_j); row u is constant). The second and third derivatives of F act row-wise on single
+//    angles: |F2[a, b]| <= sqrt(2) sum_j (g_j / sz) |a_j b_j|, |F3[d, d, d]| <= sqrt(2) sum_j (g_j / sz) |d_j|^3.
+//  - Quadratic predictor P(s) = theta_k + tau t + tau^2 t2 (tau = s - s_k), J_k t = y', J_k t2 = (y'' - F2[t, t]) / 2
+//    at s_k: its residual |F(P(s)) - y(s)| <= eps is third order in h (the knot's Newton residual, the solves'
+//    residuals, the F2 cross terms, the F3 remainder and |y3| h^3 / 6 with |y3| from Taylor bounds of u(s), v(s)).
+//  - T(theta) = theta - J_k^-1 (F(theta) - y(s)) maps the ball B(P(s), r) into itself as a contraction when
+//    kappa = Lg (h |t| + h^2 |t2| + r) / sigma < 1 and eps / sigma <= (1 - kappa) r (sigma <= sigma_min(J_k)): a
+//    unique solution there, continuous in s; on the ball sigma_min(J) >= sigma (1 - kappa) > 0 (no fold, det sign
+//    kept) and sigma_max(J) <= sigma_max(J_k) + sigma kappa, which bounds the fold distance from below. theta_k+1 lies
+//    in the ball at s_k + h (checked), so it is that solution (F is injective on the ball).
+// Rounding: eps is taken 1 % larger, the singular-value bounds carry relative margins of 1e-6, and the fold-distance
+// bound must exceed fd_floor by a relative 1e-6 plus 1e-9 (far above the errors of inverse_condition_or_bound), so where
 // this holds the re-check's answer (pass) and its effect on the minimum (none) are known.
 template <class Scalar>
 bool recheck_cannot_fail(const GeneralPlan<Scalar>& pl, int k, Scalar fd_floor) {
@@ -136,43 +137,81 @@ bool recheck_cannot_fail(const GeneralPlan<Scalar>& pl, int k, Scalar fd_floor) 
   if (c.g2 > gmax) gmax = c.g2;
   const Scalar Lg = gmax / sz, h = Scalar(1) / Scalar(kGeneralKnots - 1), sk = Scalar(k) * h;
   const Scalar dw = pl.w_fin - pl.w_in, adw = fabs(dw);
-  // u and v on [s_k, s_k + h] as polynomials in y in [0, 1]: coefficient i is p^(i)(s_k) h^i / i!.
+  // u and v on [s_k, s_k + h] as polynomials in y in [0, 1]: coefficient i is p^(i)(s_k) h^i / i!; then
+  // |p^(j)| <= sum_{i >= j} i! / (i - j)! |c_i| / h^j on the interval.
   const auto q = pl.g_s.compose_affine(sk, h), r = pl.v_s.compose_affine(sk, h);
-  Scalar g2 = 0, v_dev = 0, v1 = 0, v2 = 0;  // bounds on |u''| h^2, |v - v(s_k)|, |v'| h, |v''| h^2
-  for (int i = 2; i < q.n; ++i) g2 += Scalar(i * (i - 1)) * fabs(q.c[i]);
+  Scalar g3 = 0, v_dev = 0, v1 = 0, v2 = 0, v3 = 0;  // bounds times h^j
+  for (int i = 3; i < q.n; ++i) g3 += Scalar(i * (i - 1) * (i - 2)) * fabs(q.c[i]);
   for (int i = 1; i < r.n; ++i) {
     v_dev += fabs(r.c[i]);
     v1 += Scalar(i) * fabs(r.c[i]);
     v2 += Scalar(i * (i - 1)) * fabs(r.c[i]);
+    v3 += Scalar(i * (i - 1) * (i - 2)) * fabs(r.c[i]);
   }
   const Scalar v0 = r.c[0], vlo = v0 - v_dev;
-  if (!(vlo > Scalar(0))) return false;
+  if (!(vlo > Scalar(0)) || q.n < 3 || r.n < 3) return false;
   const Scalar rho0 = sqrt(v0), rlo = sqrt(vlo), rhi = sqrt(v0 + v_dev);
-  // |rho'| <= p1, |rho''| <= p2 (rho = sqrt(v)); |Z''| = |rho'' - rho dw^2 + 2 i rho' dw| (Z = rho e^{iw}, w'' = 0).
-  const Scalar p1 = v1 / h / (Scalar(2) * rlo);
-  const Scalar p2 = v2 / (h * h) / (Scalar(2) * rlo) + p1 * p1 / rlo;
-  const Scalar zpp = sqrt((p2 + rhi * dw * dw) * (p2 + rhi * dw * dw) + Scalar(4) * p1 * p1 * adw * adw);
-  const Scalar y2 = sqrt((g2 / (h * h) / su) * (g2 / (h * h) / su) + (zpp / sz) * (zpp / sz));
-  // y'(s_k).
-  const Scalar w = pl.w_in + dw * sk, cw = cos(w), sw = sin(w), rp = r.c[1] / h / (Scalar(2) * rho0);
-  const Vector3<Scalar> yp(q.c[1] / h / su, (rp * cw - rho0 * dw * sw) / sz, (rp * sw + rho0 * dw * cw) / sz);
-  const Matrix3<Scalar> J = scaled_cartesian_jacobian(c, pl.knots[k]);
+  v1 /= h;
+  v2 /= h * h;
+  v3 /= h * h * h;
+  // |rho'|, |rho''|, |rho'''| <= p1, p2, p3 (rho = sqrt(v)); the third derivative of Z = rho e^{iw} (w'' = 0) is
+  // e^{iw} (rho''' - 3 rho' dw^2 + i (3 rho'' dw - rho dw^3)).
+  const Scalar p1 = v1 / (Scalar(2) * rlo);
+  const Scalar p2 = v2 / (Scalar(2) * rlo) + v1 * v1 / (Scalar(4) * rlo * rlo * rlo);
+  const Scalar p3 = v3 / (Scalar(2) * rlo) + Scalar(3) * v1 * v2 / (Scalar(4) * rlo * rlo * rlo) +
+                    Scalar(3) * v1 * v1 * v1 / (Scalar(8) * rlo * rlo * rlo * rlo * rlo);
+  const Scalar zr = p3 + Scalar(3) * p1 * dw * dw, zi = Scalar(3) * p2 * adw + rhi * adw * adw * adw;
+  const Scalar gb = g3 / (h * h * h) / su, zb = sqrt(zr * zr + zi * zi) / sz;
+  const Scalar y3 = sqrt(gb * gb + zb * zb);
+  // y' and y'' at s_k.
+  const Scalar w = pl.w_in + dw * sk, cw = cos(w), sw = sin(w);
+  const Scalar vp = r.c[1] / h, vpp = Scalar(2) * r.c[2] / (h * h);
+  const Scalar rp = vp / (Scalar(2) * rho0), rpp = vpp / (Scalar(2) * rho0) - vp * vp / (Scalar(4) * rho0 * rho0 * rho0);
+  const Scalar a1 = rp, b1 = rho0 * dw, a2 = rpp - rho0 * dw * dw, b2 = Scalar(2) * rp * dw;
+  const Vector3<Scalar> yp(q.c[1] / h / su, (a1 * cw - b1 * sw) / sz, (a1 * sw + b1 * cw) / sz);
+  const Vector3<Scalar> ypp(Scalar(2) * q.c[2] / (h * h) / su, (a2 * cw - b2 * sw) / sz, (a2 * sw + b2 * cw) / sz);
+  const Trig3<Scalar> tk = trig3(pl.knots[k]);
+  const Matrix3<Scalar> J = scale_cartesian_rows(c, cartesian_jacobian_of(c, tk));
   const Matrix3<Scalar> C = cofactor_columns(J);
   const Scalar det = J.col(0).dot(C.col(0));
   // sigma_min >= |det| / |C|_F (C's singular values are s1 s2, s1 s3, s2 s3), sigma_max from J^T J.
   const Scalar sig = fabs(det) / sqrt(C.squaredNorm()) * Scalar(1 - 1e-6);
   const Scalar sig1 = sqrt(sym3_max_eigenvalue(Matrix3<Scalar>(J.transpose() * J))) * Scalar(1 + 1e-6);
   if (!(sig > Scalar(0)) || !(sig1 > Scalar(0))) return false;
-  const Vector3<Scalar> t = J.partialPivLu().solve(yp);
-  const Scalar tn = t.norm(), tres = (J * t - yp).norm();
+  auto f2 = [&](const Vector3<Scalar>& a, const Vector3<Scalar>& b) {  // F2[a, b] at theta_k
+    Vector3<Scalar> o(Scalar(0), Scalar(0), Scalar(0));
+    for (int j = 0; j < 3; ++j) {
+      o(1) -= c.g(j) / sz * tk.c(j) * a(j) * b(j);
+      o(2) -= c.g(j) / sz * tk.s(j) * a(j) * b(j);
+    }
+    return o;
+  };
+  const Eigen::PartialPivLU<Matrix3<Scalar>> lu(J);
+  const Vector3<Scalar> t = lu.solve(yp);
+  const Vector3<Scalar> rhs2 = (ypp - f2(t, t)) / Scalar(2);
+  const Vector3<Scalar> t2 = lu.solve(rhs2);
+  Scalar cross = 0, quart = 0, cube = 0;
+  for (int j = 0; j < 3; ++j) {
+    const Scalar gj = c.g(j) / sz, dj = h * fabs(t(j)) + h * h * fabs(t2(j));
+    cross += gj * fabs(t(j) * t2(j));
+    quart += gj * t2(j) * t2(j);
+    cube += gj * dj * dj * dj;
+  }
+  const Scalar s2 = Scalar(1.4142135623730951), h3 = h * h * h;
   const Scalar e0 = Scalar(2) * Scalar(100) * default_inverse_tolerance<Scalar>();  // |r|_inf <= 100 tol, |r|_2 <= 2x
-  const Scalar eps = Scalar(2) * (e0 + h * tres + Lg * h * h * tn * tn / Scalar(2) + y2 * h * h / Scalar(2));
-  const Scalar A = Lg * h * tn / sig;
-  if (!(A < Scalar(0.5))) return false;
-  const Scalar rad = Scalar(4) * eps / (sig * (Scalar(1) - A));  // then eps / sig <= (1 - kappa) rad below
-  const Scalar kappa = A + Lg * rad / sig;
-  if (!(kappa <= Scalar(1) - (Scalar(1) - A) / Scalar(4)) || !(kappa <= Scalar(0.75))) return false;
-  if (!((pl.knots[k + 1] - pl.knots[k] - h * t).norm() <= rad / Scalar(2))) return false;
+  const Scalar eps = Scalar(1.01) * (e0 + h * (J * t - yp).norm() + h * h * (J * t2 - rhs2).norm() +
+                                     s2 * h3 * cross + s2 / Scalar(2) * h3 * h * quart + s2 / Scalar(6) * cube +
+                                     y3 * h3 / Scalar(6)) +
+                     Scalar(1e-15);
+  // Radius r = x sigma / Lg: the contraction needs E = Lg eps / sigma^2 <= (1 - D - x) x, D = Lg |P - theta_k| / sigma.
+  const Scalar D = Lg * (h * t.norm() + h * h * t2.norm()) / sig, E = Lg * eps / (sig * sig);
+  if (!(D < Scalar(1)) || !(Scalar(4) * E < (Scalar(1) - D) * (Scalar(1) - D))) return false;
+  const Scalar x0 = ((Scalar(1) - D) - sqrt((Scalar(1) - D) * (Scalar(1) - D) - Scalar(4) * E)) / Scalar(2);
+  Scalar x = Scalar(2) * x0;  // the solution then lies well inside the ball (checked for theta_k+1 below)
+  if (x > (Scalar(1) - D) / Scalar(2)) x = (Scalar(1) - D) / Scalar(2);
+  if (!((Scalar(1) - D - x) * x >= E * Scalar(1.001))) return false;
+  const Scalar rad = x * sig / Lg, kappa = D + x;
+  if (!((pl.knots[k + 1] - pl.knots[k] - h * t - h * h * t2).norm() <= Scalar(0.9) * rad)) return false;
   const Scalar fd_lo = sig * (Scalar(1) - kappa) / (sig1 + sig * kappa);
   return fd_lo > fd_floor * Scalar(1 + 1e-6) + Scalar(1e-9);
 }
