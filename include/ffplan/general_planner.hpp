@@ -106,20 +106,134 @@ Status general_setup(GeneralPlan<Scalar>& pl, const SystemParams<Scalar>& params
   return Status::success();
 }
 
+// A proof that the near-fold re-check of knot interval k (general_continue) cannot fail and cannot lower a running
+// minimum fd_floor of the fold distance: true when there is a continuous solution branch theta(s) of
+// F(theta) = y(s) on [s_k, s_k + h] (h = 1 / (kGeneralKnots - 1); F = (u / su, X / sz, Y / sz), the scaled map whose
+// Jacobian J is scaled_cartesian_jacobian; y the plan's scaled target) from the knot theta_k to the knot theta_k+1,
+// on which det J keeps its sign and general_fold_distance stays above fd_floor. docs/general_mount.md, Sec. 8.1:
+//  - J is Lipschitz, |J(a) - J(b)|_2 <= Lg |a - b|_2 with Lg = max g_j / sz (column j of its X, Y rows is
+//    (g_j / sz)(-sin a_j, cos a_j); row u is constant). The second and third derivatives of F act row-wise on single
+//    angles: |F2[a, b]| <= sqrt(2) sum_j (g_j / sz) |a_j b_j|, |F3[d, d, d]| <= sqrt(2) sum_j (g_j / sz) |d_j|^3.
+//  - Quadratic predictor P(s) = theta_k + tau t + tau^2 t2 (tau = s - s_k), J_k t = y', J_k t2 = (y'' - F2[t, t]) / 2
+//    at s_k: its residual |F(P(s)) - y(s)| <= eps is third order in h (the knot's Newton residual, the solves'
+//    residuals, the F2 cross terms, the F3 remainder and |y3| h^3 / 6 with |y3| from Taylor bounds of u(s), v(s)).
+//  - T(theta) = theta - J_k^-1 (F(theta) - y(s)) maps the ball B(P(s), r) into itself as a contraction when
+//    kappa = Lg (h |t| + h^2 |t2| + r) / sigma < 1 and eps / sigma <= (1 - kappa) r (sigma <= sigma_min(J_k)): a
+//    unique solution there, continuous in s; on the ball sigma_min(J) >= sigma (1 - kappa) > 0 (no fold, det sign
+//    kept) and sigma_max(J) <= sigma_max(J_k) + sigma kappa, which bounds the fold distance from below. theta_k+1 lies
+//    in the ball at s_k + h (checked), so it is that solution (F is injective on the ball).
+// Rounding: eps is taken 1 % larger, the singular-value bounds carry relative margins of 1e-6, and the fold-distance
+// bound must exceed fd_floor by a relative 1e-6 plus 1e-9 (far above the errors of inverse_condition_or_bound), so where
+// this holds the re-check's answer (pass) and its effect on the minimum (none) are known.
+template <class Scalar>
+bool recheck_cannot_fail(const GeneralPlan<Scalar>& pl, int k, Scalar fd_floor) {
+  using std::cos;
+  using std::fabs;
+  using std::sin;
+  using std::sqrt;
+  const GeneralCoefficients<Scalar>& c = pl.c;
+  const Scalar su = fabs(c.e0) + fabs(c.e1) + fabs(c.e2), sz = c.rho_max;
+  Scalar gmax = c.g0 > c.g1 ? c.g0 : c.g1;
+  if (c.g2 > gmax) gmax = c.g2;
+  const Scalar Lg = gmax / sz, h = Scalar(1) / Scalar(kGeneralKnots - 1), sk = Scalar(k) * h;
+  const Scalar dw = pl.w_fin - pl.w_in, adw = fabs(dw);
+  // u and v on [s_k, s_k + h] as polynomials in y in [0, 1]: coefficient i is p^(i)(s_k) h^i / i!; then
+  // |p^(j)| <= sum_{i >= j} i! / (i - j)! |c_i| / h^j on the interval.
+  const auto q = pl.g_s.compose_affine(sk, h), r = pl.v_s.compose_affine(sk, h);
+  Scalar g3 = 0, v_dev = 0, v1 = 0, v2 = 0, v3 = 0;  // bounds times h^j
+  for (int i = 3; i < q.n; ++i) g3 += Scalar(i * (i - 1) * (i - 2)) * fabs(q.c[i]);
+  for (int i = 1; i < r.n; ++i) {
+    v_dev += fabs(r.c[i]);
+    v1 += Scalar(i) * fabs(r.c[i]);
+    v2 += Scalar(i * (i - 1)) * fabs(r.c[i]);
+    v3 += Scalar(i * (i - 1) * (i - 2)) * fabs(r.c[i]);
+  }
+  const Scalar v0 = r.c[0], vlo = v0 - v_dev;
+  if (!(vlo > Scalar(0)) || q.n < 3 || r.n < 3) return false;
+  const Scalar rho0 = sqrt(v0), rlo = sqrt(vlo), rhi = sqrt(v0 + v_dev);
+  v1 /= h;
+  v2 /= h * h;
+  v3 /= h * h * h;
+  // |rho'|, |rho''|, |rho'''| <= p1, p2, p3 (rho = sqrt(v)); the third derivative of Z = rho e^{iw} (w'' = 0) is
+  // e^{iw} (rho''' - 3 rho' dw^2 + i (3 rho'' dw - rho dw^3)).
+  const Scalar p1 = v1 / (Scalar(2) * rlo);
+  const Scalar p2 = v2 / (Scalar(2) * rlo) + v1 * v1 / (Scalar(4) * rlo * rlo * rlo);
+  const Scalar p3 = v3 / (Scalar(2) * rlo) + Scalar(3) * v1 * v2 / (Scalar(4) * rlo * rlo * rlo) +
+                    Scalar(3) * v1 * v1 * v1 / (Scalar(8) * rlo * rlo * rlo * rlo * rlo);
+  const Scalar zr = p3 + Scalar(3) * p1 * dw * dw, zi = Scalar(3) * p2 * adw + rhi * adw * adw * adw;
+  const Scalar gb = g3 / (h * h * h) / su, zb = sqrt(zr * zr + zi * zi) / sz;
+  const Scalar y3 = sqrt(gb * gb + zb * zb);
+  // y' and y'' at s_k.
+  const Scalar w = pl.w_in + dw * sk, cw = cos(w), sw = sin(w);
+  const Scalar vp = r.c[1] / h, vpp = Scalar(2) * r.c[2] / (h * h);
+  const Scalar rp = vp / (Scalar(2) * rho0), rpp = vpp / (Scalar(2) * rho0) - vp * vp / (Scalar(4) * rho0 * rho0 * rho0);
+  const Scalar a1 = rp, b1 = rho0 * dw, a2 = rpp - rho0 * dw * dw, b2 = Scalar(2) * rp * dw;
+  const Vector3<Scalar> yp(q.c[1] / h / su, (a1 * cw - b1 * sw) / sz, (a1 * sw + b1 * cw) / sz);
+  const Vector3<Scalar> ypp(Scalar(2) * q.c[2] / (h * h) / su, (a2 * cw - b2 * sw) / sz, (a2 * sw + b2 * cw) / sz);
+  const Trig3<Scalar> tk = trig3(pl.knots[k]);
+  const Matrix3<Scalar> J = scale_cartesian_rows(c, cartesian_jacobian_of(c, tk));
+  const Matrix3<Scalar> C = cofactor_columns(J);
+  const Scalar det = J.col(0).dot(C.col(0));
+  // sigma_min >= |det| / |C|_F (C's singular values are s1 s2, s1 s3, s2 s3), sigma_max from J^T J.
+  const Scalar sig = fabs(det) / sqrt(C.squaredNorm()) * Scalar(1 - 1e-6);
+  const Scalar sig1 = sqrt(sym3_max_eigenvalue(Matrix3<Scalar>(J.transpose() * J))) * Scalar(1 + 1e-6);
+  if (!(sig > Scalar(0)) || !(sig1 > Scalar(0))) return false;
+  auto f2 = [&](const Vector3<Scalar>& a, const Vector3<Scalar>& b) {  // F2[a, b] at theta_k
+    Vector3<Scalar> o(Scalar(0), Scalar(0), Scalar(0));
+    for (int j = 0; j < 3; ++j) {
+      o(1) -= c.g(j) / sz * tk.c(j) * a(j) * b(j);
+      o(2) -= c.g(j) / sz * tk.s(j) * a(j) * b(j);
+    }
+    return o;
+  };
+  const Eigen::PartialPivLU<Matrix3<Scalar>> lu(J);
+  const Vector3<Scalar> t = lu.solve(yp);
+  const Vector3<Scalar> rhs2 = (ypp - f2(t, t)) / Scalar(2);
+  const Vector3<Scalar> t2 = lu.solve(rhs2);
+  Scalar cross = 0, quart = 0, cube = 0;
+  for (int j = 0; j < 3; ++j) {
+    const Scalar gj = c.g(j) / sz, dj = h * fabs(t(j)) + h * h * fabs(t2(j));
+    cross += gj * fabs(t(j) * t2(j));
+    quart += gj * t2(j) * t2(j);
+    cube += gj * dj * dj * dj;
+  }
+  const Scalar s2 = Scalar(1.4142135623730951), h3 = h * h * h;
+  const Scalar e0 = Scalar(2) * Scalar(100) * default_inverse_tolerance<Scalar>();  // |r|_inf <= 100 tol, |r|_2 <= 2x
+  const Scalar eps = Scalar(1.01) * (e0 + h * (J * t - yp).norm() + h * h * (J * t2 - rhs2).norm() +
+                                     s2 * h3 * cross + s2 / Scalar(2) * h3 * h * quart + s2 / Scalar(6) * cube +
+                                     y3 * h3 / Scalar(6)) +
+                     Scalar(1e-15);
+  // Radius r = x sigma / Lg: the contraction needs E = Lg eps / sigma^2 <= (1 - D - x) x, D = Lg |P - theta_k| / sigma.
+  const Scalar D = Lg * (h * t.norm() + h * h * t2.norm()) / sig, E = Lg * eps / (sig * sig);
+  if (!(D < Scalar(1)) || !(Scalar(4) * E < (Scalar(1) - D) * (Scalar(1) - D))) return false;
+  const Scalar x0 = ((Scalar(1) - D) - sqrt((Scalar(1) - D) * (Scalar(1) - D) - Scalar(4) * E)) / Scalar(2);
+  Scalar x = Scalar(2) * x0;  // the solution then lies well inside the ball (checked for theta_k+1 below)
+  if (x > (Scalar(1) - D) / Scalar(2)) x = (Scalar(1) - D) / Scalar(2);
+  if (!((Scalar(1) - D - x) * x >= E * Scalar(1.001))) return false;
+  const Scalar rad = x * sig / Lg, kappa = D + x;
+  if (!((pl.knots[k + 1] - pl.knots[k] - h * t - h * h * t2).norm() <= Scalar(0.9) * rad)) return false;
+  const Scalar fd_lo = sig * (Scalar(1) - kappa) / (sig1 + sig * kappa);
+  return fd_lo > fd_floor * Scalar(1 + 1e-6) + Scalar(1e-9);
+}
+
 // Stage 2: the joint path by Newton continuation on the fixed knot grid, from theta_in. nearest_first (the reachable
 // set's probes): the knot intervals near a fold are re-checked in order of their knots' fold distance, smallest
 // first, so that a plan grazing the fold fails after one re-check rather than after all those before it. The outcome
 // and, for a passing plan, every field are the same in either order (min_fold_distance is the minimum of the exact
 // values below it, whatever the order); a failing plan's min_fold_distance is then the part seen before the failure.
+// probe (with nearest_first; the reachable set's probes): an interval is not re-checked where recheck_cannot_fail
+// proves that its re-check would pass without lowering the minimum so far (the same outcome and min_fold_distance;
+// checked bit-identical on 441 reachable sets), and the Newton steps use lu3_solve (own_lu of general_inverse_trig).
 template <class Scalar>
-Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false) {
+Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false, bool probe = false) {
   const Scalar dw = pl.w_fin - pl.w_in;
   Vector3<Scalar> uvw[kGeneralKnots];
   for (int i = 0; i < kGeneralKnots; ++i) {
     const Scalar s = Scalar(i) / Scalar(kGeneralKnots - 1);
     uvw[i] = Vector3<Scalar>(pl.g_s(s), pl.v_s(s), pl.w_in + dw * s);
   }
-  const auto tr = general_track_path(pl.c, uvw, kGeneralKnots, pl.theta_in, pl.knots);
+  const auto tr = track_path(pl.c, uvw, kGeneralKnots, pl.theta_in, pl.knots, GeneralInverseOptions<Scalar>{}, 16,
+                             Scalar(0.5), probe);
   pl.min_fold_distance = tr.value.min_fold_distance;
   pl.max_knot_jump = tr.value.max_jump;
   if (!tr) {
@@ -149,7 +263,7 @@ Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false) {
     for (int j = 1; j < kFoldRefine; ++j) {  // (no work hook: plan_general's count as before; the inverse has one)
       const Scalar s = (Scalar(k) + Scalar(j) / Scalar(kFoldRefine)) / Scalar(kGeneralKnots - 1);
       const auto sol = general_inverse_trig(pl.c, pl.g_s(s), pl.v_s(s), pl.w_in + dw * s, th, &tr,
-                                            GeneralInverseOptions<Scalar>{}, &tr);
+                                            GeneralInverseOptions<Scalar>{}, &tr, probe);
       if (!sol.ok()) return false;
       const Matrix3<Scalar> Jc = cartesian_jacobian_of(pl.c, tr);  // tr: of sol.value
       if ((Jc.determinant() > Scalar(0) ? 1 : -1) != pl.det_sign) return false;
@@ -184,6 +298,7 @@ Status general_continue(GeneralPlan<Scalar>& pl, bool nearest_first = false) {
   }
   for (int i = 0; i < n_order; ++i) {
     FFPLAN_WORK_HOOK();
+    if (probe && recheck_cannot_fail(pl, order[i], pl.min_fold_distance)) continue;
     if (!recheck(order[i])) return grazes();
   }
   pl.end_mismatch = (pl.knots[kGeneralKnots - 1] - pl.theta_fin).cwiseAbs().maxCoeff();
