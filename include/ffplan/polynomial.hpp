@@ -35,9 +35,9 @@ struct Polynomial {
     return d;
   }
 
-  /// Value and the first K-1 derivatives at x.
+  /// Value and the first K-1 derivatives at x: the same operations as derivative() then operator(), on the n
+  /// coefficients in use only.
   template <int K>
-  /// The same operations as derivative() then operator(), on the n coefficients in use only.
   void eval_derivatives(Scalar x, Scalar (&out)[K]) const {
     Scalar d[Cap];
     int m = n;
