@@ -50,17 +50,18 @@ $(VENV)/.deps-stamp: Makefile | deps
 
 # An optimised CVODE for the Python module and the wheel (tools/sundials_build.sh: Debian's SUNDIALS 6.4.1 source
 # built with -O2, static; Debian's libsundials is built without optimisation). The C++ build and ctest use the
-# system's SUNDIALS. SUNDIALS_OPT_DEFINE names its CMake package, or is empty where it could not be built.
+# system's SUNDIALS. $(call SUNDIALS_OPT_ARG,PREFIX) is PREFIX followed by its CMake package's folder (for
+# SUNDIALS_DIR), or nothing where it could not be built (decided when the recipe runs, after the stamp).
 SUNDIALS_OPT ?= $(BUILD)-sundials
 SUNDIALS_OPT_PKG := $(CURDIR)/$(SUNDIALS_OPT)/prefix/lib/cmake/sundials
 $(SUNDIALS_OPT)/.stamp: tools/sundials_build.sh | deps
 	JOBS=$(JOBS) ./tools/sundials_build.sh $(SUNDIALS_OPT)
 	touch $@
-SUNDIALS_OPT_DEFINE = $$(test -d $(SUNDIALS_OPT_PKG) && echo --config-settings=cmake.define.SUNDIALS_DIR=$(SUNDIALS_OPT_PKG))
+SUNDIALS_OPT_ARG = $$(test -d $(SUNDIALS_OPT_PKG) && echo $(1)$(SUNDIALS_OPT_PKG))
 
 $(VENV)/.ffplan-stamp: $(VENV)/.deps-stamp $(SUNDIALS_OPT)/.stamp $(PY_SOURCES)
 	CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) $(PY) -m pip install -q --disable-pip-version-check --no-build-isolation \
-	  --config-settings=build-dir=$(PY_BUILD) $(SUNDIALS_OPT_DEFINE) .
+	  --config-settings=build-dir=$(PY_BUILD) $(call SUNDIALS_OPT_ARG,--config-settings=cmake.define.SUNDIALS_DIR=) .
 	touch $@
 
 venv: $(VENV)/.ffplan-stamp
@@ -100,8 +101,9 @@ test-python: venv
 test: test-cpp test-asan test-fuzz test-python test-wheel docs firmware lint
 
 # Release artefacts (packaging/dist.sh): dist/ffplan-X.tar.gz (sdist) and a manylinux wheel with CVODE
-# linked in statically (the optimised build above; where it is missing, the system's bundled by auditwheel). test-wheel installs that wheel into a fresh venv and runs tests/python against
-# it with the system's SUNDIALS hidden (packaging/test_wheel.sh; root, unshare -m).
+# linked in statically (the optimised build above; where it is missing, the system's bundled by auditwheel).
+# test-wheel installs that wheel into a fresh venv and runs tests/python against it with the system's SUNDIALS
+# hidden (packaging/test_wheel.sh; root, unshare -m).
 DIST_BUILD ?= $(BUILD)-dist
 $(DIST_BUILD)/.dist-stamp: $(PY_SOURCES) README.md LICENSE $(wildcard licenses/*) packaging/dist.sh $(SUNDIALS_OPT)/.stamp | deps
 	JOBS=$(JOBS) SUNDIALS_OPT_PKG=$(SUNDIALS_OPT_PKG) packaging/dist.sh $(DIST_BUILD)
@@ -153,7 +155,7 @@ test-sundials7: deps
 BENCH_BUILD ?= $(BUILD)-bench
 bench: deps venv
 	cmake -S . -B $(BENCH_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DFFPLAN_BUILD_BENCH=ON \
-	  -DFFPLAN_BUILD_TESTS=OFF -DFFPLAN_BUILD_EXAMPLES=OFF $$(test -d $(SUNDIALS_OPT_PKG) && echo -DSUNDIALS_DIR=$(SUNDIALS_OPT_PKG)) \
+	  -DFFPLAN_BUILD_TESTS=OFF -DFFPLAN_BUILD_EXAMPLES=OFF $(call SUNDIALS_OPT_ARG,-DSUNDIALS_DIR=) \
 	  -DFFPLAN_PINOCCHIO_PREFIX="$$($(PY) -c 'import pathlib, pinocchio; print(pathlib.Path(pinocchio.__file__).parents[4])' 2>/dev/null)"
 	cmake --build $(BENCH_BUILD) -j $(JOBS)
 	./$(BENCH_BUILD)/bench/bench_core
